@@ -1,0 +1,12 @@
+# The aecal CLI. Each subcommand lives in its own cmd_<name>.cpp and registers itself with the
+# command registry (commands.hpp), so adding a command touches no shared file.
+file(GLOB aecal_cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(aecal main.cpp ${aecal_cmd_sources})
+target_include_directories(aecal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(aecal PRIVATE aecal::core CLI11::CLI11 fmt::fmt aecal_warnings)
+foreach(module io ceres sim collect serial_ae ur)
+  if(TARGET aecal::${module})
+    target_link_libraries(aecal PRIVATE aecal::${module})
+  endif()
+endforeach()
+install(TARGETS aecal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

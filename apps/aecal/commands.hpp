@@ -1,0 +1,50 @@
+#pragma once
+/// \file
+/// The subcommand registry of the aecal CLI. A command file defines
+///
+///     static const bool registered = aecal::cli::registerCommand(
+///         {"solve", 20, [](CLI::App& app) { ...add subcommand, set callback... }});
+///
+/// and main() adds every registered command in `order`. A callback reports failure by
+/// throwing (aecal::Error -> exit 1) or by throwing aecal::cli::Exit{code}.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace aecal::cli {
+
+/// Exit codes of the CLI (docs/cli.md).
+enum ExitCode : int {
+  kOk = 0,
+  kError = 1,          ///< a device, file or argument error: the message says which
+  kUsage = 2,          ///< bad command line (CLI11)
+  kUnobservable = 3,   ///< the data cannot determine X: verdict printed, no result written
+  kNotConverged = 4,   ///< a solver did not converge: summary printed
+  kInterrupted = 130,  ///< Ctrl-C: robot stopped, journal closed
+};
+
+/// Thrown by a command callback to leave with a specific exit code after printing its message.
+struct Exit {
+  int code;
+};
+
+struct Command {
+  std::string name;
+  int order;                               ///< position in --help (collect, solve, ... first)
+  std::function<void(CLI::App&)> add;      ///< adds the subcommand and its callback
+};
+
+inline std::vector<Command>& registry() {
+  static std::vector<Command> commands;
+  return commands;
+}
+
+inline bool registerCommand(Command c) {
+  registry().push_back(std::move(c));
+  return true;
+}
+
+}  // namespace aecal::cli

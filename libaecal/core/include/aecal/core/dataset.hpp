@@ -1,0 +1,62 @@
+#pragma once
+/// \file
+/// The data model: an Observation is one static pose with the AE seen in the image; a Dataset
+/// is a list of them with the metadata needed to interpret the numbers. Files are aecal::io's.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "aecal/core/probe.hpp"
+
+namespace aecal {
+
+/// Unit of the image point p.
+enum class PointUnit {
+  Millimetre,  ///< p in mm in the image frame (the library's unit)
+  Pixel,       ///< p in pixels along x (lateral) and z (axial); solve with scale to get spacing
+};
+
+/// One sample of a mid-plane search: where the probe was along image y and what TC was.
+struct TcSample {
+  double y_mm = 0;  ///< image-y offset of the probe relative to the search start [mm]
+  int tc = 0;       ///< counts above threshold
+};
+
+/// One static observation: the tooltip pose and where the AE appears in the image.
+struct Observation {
+  /// Tooltip pose in the robot base (B in B X p = P) [mm].
+  Eigen::Isometry3d base_T_tool = Eigen::Isometry3d::Identity();
+  /// AE in the image frame, (x, 0, z); y is elevational and 0 for an in-plane point.
+  /// Unit given by Dataset::unit.
+  Eigen::Vector3d p_image = Eigen::Vector3d::Zero();
+  /// The raw AE board reading it was localised from, if any.
+  std::optional<AeReading> reading;
+  /// Time the observation was recorded [s] (on the collecting Clock; 0 if unknown).
+  double time_s = 0;
+  /// Free-form labels ("eval", "rot_x+30", ...). No commas or newlines.
+  std::vector<std::string> tags;
+  /// The TC profile of the mid-plane search that preceded it, if recorded.
+  std::vector<TcSample> tc_profile;
+};
+
+/// Ground truth, known only in simulation (or from an independent measurement).
+struct GroundTruth {
+  Eigen::Isometry3d tool_T_image = Eigen::Isometry3d::Identity();  ///< true X
+  Eigen::Vector3d P_base = Eigen::Vector3d::Zero();                 ///< true AE position [mm]
+  double sos_true_m_per_s = 0;  ///< speed of sound of the simulated water [m/s]
+};
+
+/// A data set and what is needed to interpret it.
+struct Dataset {
+  PointUnit unit = PointUnit::Millimetre;
+  ProbeGeometry probe;      ///< geometry and the SOS used to localise the AE
+  std::string provenance;   ///< who/what made it: "aecal simulate --seed 7", "bench 2026-03-02"
+  std::optional<GroundTruth> truth;
+  std::vector<Observation> observations;
+};
+
+}  // namespace aecal

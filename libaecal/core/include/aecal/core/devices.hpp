@@ -1,0 +1,99 @@
+#pragma once
+/// \file
+/// Device interfaces. The collection engine knows devices only through these; each has a real
+/// adapter (aecal::serial_ae, aecal::ur), an in-process simulator device (aecal::sim) and, where
+/// a test needs one, a fake. Calls block, take an explicit timeout, and fail with an exception
+/// from the aecal::Error family whose message names the device and says what to do.
+
+#include <chrono>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "aecal/core/probe.hpp"
+
+namespace aecal {
+
+/// Time source. The real one reads a steady clock and sleeps; the simulator's advances by its
+/// motion and reading model and never sleeps, so the same engine code runs at bench speed and
+/// thousands of times faster in simulation.
+class Clock {
+ public:
+  Clock() = default;
+  Clock(const Clock&) = delete;
+  Clock& operator=(const Clock&) = delete;
+  virtual ~Clock() = default;
+
+  /// Seconds since an arbitrary, fixed epoch [s].
+  virtual double nowS() const = 0;
+  /// Let `duration_s` pass (a real clock sleeps; a simulated one advances) [s].
+  virtual void sleepForS(double duration_s) = 0;
+};
+
+/// The AE board.
+class AeSensor {
+ public:
+  AeSensor() = default;
+  AeSensor(const AeSensor&) = delete;
+  AeSensor& operator=(const AeSensor&) = delete;
+  virtual ~AeSensor() = default;
+
+  /// Block until the next valid reading (one US frame) or throw TimeoutError after `timeout`.
+  /// AeReading::t_s is stamped on receipt with the sensor's clock.
+  virtual AeReading read(std::chrono::milliseconds timeout) = 0;
+  /// Human-readable device name used in messages ("/dev/ttyUSB0", "sim AE").
+  virtual std::string name() const = 0;
+};
+
+/// Controller-side state of the arm.
+enum class RobotState {
+  Ready,           ///< powered, brakes released, accepting motion
+  Moving,          ///< executing a motion
+  ProtectiveStop,  ///< stopped by the controller's safety system; needs unlocking
+  EmergencyStop,   ///< e-stop pressed
+  Disconnected,    ///< no stream from the controller
+};
+
+/// Human-readable name of a RobotState.
+inline const char* toString(RobotState s) {
+  switch (s) {
+    case RobotState::Ready: return "ready";
+    case RobotState::Moving: return "moving";
+    case RobotState::ProtectiveStop: return "protective stop";
+    case RobotState::EmergencyStop: return "emergency stop";
+    case RobotState::Disconnected: return "disconnected";
+  }
+  return "unknown";
+}
+
+/// Limits of one linear (Cartesian) move of the tooltip.
+struct MoveLimits {
+  double speed_mm_per_s = 50.0;          ///< linear tool speed [mm/s]
+  double accel_mm_per_s2 = 500.0;        ///< linear tool acceleration [mm/s^2]
+  double angular_speed_rad_per_s = 0.5236;  ///< rotational tool speed [rad/s] (30 deg/s)
+};
+
+/// The robot arm holding the probe. Poses are base_T_tool in mm.
+class Robot {
+ public:
+  Robot() = default;
+  Robot(const Robot&) = delete;
+  Robot& operator=(const Robot&) = delete;
+  virtual ~Robot() = default;
+
+  /// Current tooltip pose in the base frame, as the controller reports it [mm].
+  virtual Eigen::Isometry3d pose() = 0;
+  /// Move linearly to `base_T_tool` and block until the arm has reached it and stopped.
+  /// Throws RobotStopError if the controller stops the move (protective stop, workspace),
+  /// ConnectionError if the controller is lost, TimeoutError after `timeout`.
+  virtual void moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
+                      std::chrono::milliseconds timeout) = 0;
+  /// Stop any motion now (decelerating). Never throws.
+  virtual void stop() noexcept = 0;
+  /// Controller state.
+  virtual RobotState state() = 0;
+  /// Human-readable device name used in messages ("UR5 at 192.0.2.10", "sim UR5").
+  virtual std::string name() const = 0;
+};
+
+}  // namespace aecal

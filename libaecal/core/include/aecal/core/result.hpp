@@ -1,0 +1,65 @@
+#pragma once
+/// \file
+/// What a calibration produces: X, P, scales, uncertainty, diagnostics. Solvers fill it;
+/// aecal::io writes and reads it as the canonical result JSON (docs/formats.md).
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace aecal {
+
+/// How a solver run ended. A solver never throws for "did not converge": it says so here.
+struct SolverSummary {
+  std::string solver;          ///< "closed-form", "gd", "ceres", "ransac", "auto"
+  bool converged = false;      ///< reached its convergence criterion
+  int iterations = 0;
+  double initial_cost = 0;     ///< solver's own cost at start (see `message` for its units)
+  double final_cost = 0;       ///< and at the end
+  std::string termination;     ///< short reason: "converged", "max iterations", "rank deficient"
+  std::string message;         ///< one human sentence
+  double wall_time_s = 0;      ///< [s]
+  std::vector<double> cost_history;  ///< cost per iteration, for the report
+
+  /// True when the result can be used as a calibration.
+  bool usable() const { return converged; }
+};
+
+/// Whether the data determine X, and why not.
+struct Observability {
+  bool observable = false;
+  std::string verdict;                  ///< "observable", "translations only", ...
+  std::vector<double> singular_values;  ///< of the (column-scaled) closed-form design matrix
+  double condition_number = 0;
+};
+
+/// A calibration.
+struct CalibrationResult {
+  /// X: the image frame expressed in the tooltip frame; p in mm (after scaling) maps to tool.
+  Eigen::Isometry3d tool_T_image = Eigen::Isometry3d::Identity();
+  /// P: the AE in the robot base [mm].
+  Eigen::Vector3d P_base = Eigen::Vector3d::Zero();
+  /// Scale of the image point: p_mm = (scale(0) * x, 0, scale(1) * z). 1 when p was in mm and
+  /// scale was not estimated; the pixel spacing [mm/px] for pixel data.
+  Eigen::Vector2d scale = Eigen::Vector2d::Ones();
+  bool scale_estimated = false;
+  /// Covariance of X on the tangent space with right perturbation X exp(delta^), delta ordered
+  /// (rho [mm], omega [rad]) as in se3.hpp. Absent when not computed.
+  std::optional<Eigen::Matrix<double, 6, 6>> covariance_X;
+  /// Covariance of P [mm^2].
+  std::optional<Eigen::Matrix3d> covariance_P;
+  /// Predicted 1-sigma of the four image corners in the tool frame [mm] (norm of per-axis sigma).
+  std::optional<Eigen::Vector4d> corner_sigma_mm;
+  Observability observability;
+  SolverSummary summary;               ///< of the whole pipeline
+  std::vector<SolverSummary> stages;   ///< each stage in order (closed form, ransac, ceres, ...)
+  std::vector<double> residuals_mm;    ///< |B_i X p_i - P| per observation, input order [mm]
+  std::vector<std::size_t> rejected;   ///< 0-based indices of observations rejected as outliers
+  std::string input_sha256;            ///< checksum(s) of the input data file(s), if known
+};
+
+}  // namespace aecal

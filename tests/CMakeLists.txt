@@ -1,0 +1,25 @@
+# Test support: header-only helpers shared by the unit tests (synthetic data, fakes).
+add_library(aecal_test_support INTERFACE)
+target_include_directories(aecal_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(aecal_test_support INTERFACE aecal::core)
+
+# One folder per module; each folder's CMakeLists.txt is owned with its module.
+foreach(module core io ceres sim collect serial_ae ur)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module}/CMakeLists.txt)
+    add_subdirectory(unit/${module})
+  endif()
+endforeach()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()
+
+# The installed package is consumable: install into a scratch prefix, then configure, build and
+# run examples/ against it with find_package(aecal CONFIG REQUIRED).
+add_test(NAME package.installed_example
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/installed_package
+    -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+    -P ${PROJECT_SOURCE_DIR}/cmake/TestInstalledPackage.cmake)
+set_tests_properties(package.installed_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
