@@ -1,6 +1,11 @@
 # Modules in dependency order: core <- {io, ceres, sim, collect, serial_ae, ur} <- apps.
 set(AECAL_INSTALLED_MODULES "")
-foreach(module core io ceres sim collect serial_ae ur)
+# AECAL_MODULES narrows the build to some modules (e.g. "core;io") while others are in progress.
+set(AECAL_MODULES "" CACHE STRING "Build only these modules (;-list); empty builds all")
+foreach(module core io ceres sim collect serial_ae ur sim_servers)
+  if(AECAL_MODULES AND NOT module IN_LIST AECAL_MODULES)
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
     list(APPEND AECAL_INSTALLED_MODULES ${module})
