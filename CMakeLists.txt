@@ -46,6 +46,11 @@ if(AECAL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+option(AECAL_BUILD_TOOLS "Build developer tools (example-data generator)" ${AECAL_MAIN_PROJECT})
+if(AECAL_BUILD_TOOLS AND EXISTS ${PROJECT_SOURCE_DIR}/tools/CMakeLists.txt)
+  add_subdirectory(tools)
+endif()
+
 if(AECAL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(benchmarks)
