@@ -35,6 +35,10 @@ struct Observability {
   std::string verdict;                  ///< "observable", "translations only", ...
   std::vector<double> singular_values;  ///< of the (column-scaled) closed-form design matrix
   double condition_number = 0;
+  /// sigma_min / sigma_max below which the data count as unobservable (observability.hpp).
+  double threshold = 0;
+  /// One sentence with the cause, the numbers and what to do.
+  std::string message;
 };
 
 /// A calibration.
