@@ -1,0 +1,157 @@
+#pragma once
+/// \file
+/// The AE board's line protocol: a pure, bounded parser (bytes in, readings and fault counts
+/// out) and the matching formatter used by the simulator's pty server.
+///
+/// Default line (documented in docs/hardware.md, "AE board"):
+///
+///     ntotal,DLY,ES,TC\n        e.g.  128,1043,64,87\n
+///
+/// ntotal: line triggers per US frame (integer), DLY: shortest one-way time of flight
+/// [receiver samples] (integer or decimal), ES: 1-based element with that DLY (integer),
+/// TC: counts above threshold (integer). A line ends at '\n' or '\r' ("\r\n" is fine: the
+/// empty line between is ignored). Blanks around fields are ignored. Field order and separator
+/// are configurable (LineFormat::fromSpec), and columns the library does not use can be
+/// skipped.
+///
+/// A line that is not a valid reading is never turned into one: it is counted in ParserStats
+/// under one fault category and remembered (LineParser::lastRejection) for error messages.
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "aecal/core/probe.hpp"
+
+namespace aecal::serial_ae {
+
+/// One column of an AE board line.
+enum class Field {
+  Ntotal,  ///< line triggers per frame, integer in [1, FieldLimits::max_ntotal]
+  Dly,     ///< time of flight [samples], finite, in [0, FieldLimits::max_dly_samples]
+  Es,      ///< element, integer in [1, ntotal]; 0 is accepted only with TC = 0 (no element)
+  Tc,      ///< counts above threshold, integer in [0, FieldLimits::max_tc]
+  Skip,    ///< a column the library does not use (e.g. a frame counter); any printable text
+};
+
+/// The spec name of a field: "ntotal", "dly", "es", "tc", "skip".
+const char* toString(Field field);
+
+/// Plausibility limits. A field outside them is counted as out of range, never returned.
+struct FieldLimits {
+  int max_ntotal = 4096;           ///< largest element count accepted
+  double max_dly_samples = 65535;  ///< largest DLY [samples] (65535 at 40 MHz ~ 2.5 m of water)
+  int max_tc = 65535;              ///< largest TC count
+};
+
+/// How the board writes one reading on one line.
+struct LineFormat {
+  /// Column order; each of Ntotal, Dly, Es, Tc exactly once, Skip any number of times.
+  std::vector<Field> fields{Field::Ntotal, Field::Dly, Field::Es, Field::Tc};
+  /// Column separator. A blank (' ' or '\t') means "one or more blanks or tabs".
+  /// Must not be a letter, digit, '+', '-', '.', '\r', '\n' or a control character.
+  char separator = ',';
+  /// Longest line accepted, without its terminator [bytes]; longer ones are discarded unread
+  /// (counted as overlong), so a stream without line ends cannot grow memory.
+  std::size_t max_line_bytes = 128;
+  FieldLimits limits;
+
+  /// Parse a column spec written with `separator` between names, case-insensitive:
+  /// fromSpec("ntotal,dly,es,tc") is the default; fromSpec("frame;tc;es;dly;ntotal", ';') with
+  /// "skip" (or "_") for unused columns, e.g. fromSpec("skip;tc;es;dly;ntotal", ';').
+  /// Throws InvalidArgument naming the bad token or the missing/duplicated field.
+  static LineFormat fromSpec(std::string_view spec, char separator = ',');
+  /// The spec of this format, e.g. "ntotal,dly,es,tc" (inverse of fromSpec).
+  std::string spec() const;
+  /// True if usable; otherwise false and, if `why` is given, the reason.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Why a line was not a reading.
+enum class LineFault {
+  None,        ///< valid reading
+  Garbage,     ///< a byte outside printable ASCII (line noise, wrong baud rate)
+  FieldCount,  ///< wrong number of columns (wrong format, boot banner, cut line)
+  NonNumeric,  ///< a column that is not a number of the right kind
+  OutOfRange,  ///< a number outside FieldLimits (or ES > ntotal, DLY not finite)
+};
+
+/// Human-readable name of a LineFault ("garbage", "field count", ...).
+const char* toString(LineFault fault);
+
+/// The outcome of parsing one line.
+struct LineResult {
+  std::optional<AeReading> reading;  ///< set iff fault == None; t_s left 0
+  LineFault fault = LineFault::None;
+  std::string detail;  ///< for faults: which field, which value, which limit
+};
+
+/// Parse one line (without its terminator) in `format`. Pure; never throws for bad input.
+LineResult parseLine(std::string_view line, const LineFormat& format);
+
+/// Counts of what a LineParser has seen. Each complete line lands in exactly one of
+/// lines_ok, empty_lines, resync, overlong, garbage, field_count, non_numeric, out_of_range.
+struct ParserStats {
+  std::uint64_t bytes = 0;         ///< bytes fed
+  std::uint64_t lines_ok = 0;      ///< valid readings produced
+  std::uint64_t empty_lines = 0;   ///< blank lines, ignored (not a fault)
+  std::uint64_t resync = 0;        ///< line fragments dropped after LineParser::resync()
+  std::uint64_t overlong = 0;      ///< lines longer than max_line_bytes, discarded unread
+  std::uint64_t garbage = 0;       ///< LineFault::Garbage
+  std::uint64_t field_count = 0;   ///< LineFault::FieldCount
+  std::uint64_t non_numeric = 0;   ///< LineFault::NonNumeric
+  std::uint64_t out_of_range = 0;  ///< LineFault::OutOfRange
+
+  /// Lines that were faults (overlong + garbage + field_count + non_numeric + out_of_range).
+  std::uint64_t rejected() const;
+  /// The non-zero fault counts, e.g. "3 garbage lines, 1 overlong"; "" if there are none.
+  std::string summary() const;
+  /// Counts since `earlier` (fieldwise difference; `earlier` must be a previous snapshot).
+  ParserStats since(const ParserStats& earlier) const;
+  bool operator==(const ParserStats&) const = default;
+};
+
+/// Splits a byte stream into lines and parses them. Partial lines are kept until completed
+/// (at most max_line_bytes); overlong lines are dropped up to their terminator.
+class LineParser {
+ public:
+  /// Throws InvalidArgument if `format` is not valid (LineFormat::isValid).
+  explicit LineParser(LineFormat format = {});
+
+  /// Feed raw bytes (any split). Appends one reading per valid completed line to `out`
+  /// (AeReading::t_s left 0) and returns how many were appended.
+  std::size_t feed(std::string_view bytes, std::vector<AeReading>& out);
+  /// Drop everything up to and including the next line end: the first line after opening a
+  /// port mid-stream is usually cut, and a cut line can look valid ("28,..." from "128,...").
+  void resync();
+  /// Forget the partial line (statistics are kept).
+  void clearPartial();
+
+  const ParserStats& stats() const { return stats_; }
+  /// The last rejected line (printable, escaped, truncated) and why; "" if none yet.
+  const std::string& lastRejection() const { return last_rejection_; }
+  const LineFormat& format() const { return format_; }
+  /// Bytes of the incomplete line held so far.
+  std::size_t partialBytes() const { return line_.size(); }
+
+ private:
+  void endLine(std::vector<AeReading>& out, std::size_t& produced);
+  void reject(LineFault fault, std::string_view line, const std::string& detail);
+
+  LineFormat format_;
+  std::string line_;
+  bool discarding_ = false;  // inside an overlong line
+  bool resyncing_ = false;   // inside the fragment after resync()
+  ParserStats stats_;
+  std::string last_rejection_;
+};
+
+/// One reading as a board line in `format`, terminated by '\n'. DLY is written as the
+/// shortest decimal that parses back to the same double; Skip columns are written as "0".
+/// Inverse of parseLine for every reading parseLine accepts.
+std::string formatLine(const AeReading& reading, const LineFormat& format = {});
+
+}  // namespace aecal::serial_ae
