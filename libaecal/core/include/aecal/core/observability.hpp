@@ -1,0 +1,277 @@
+#pragma once
+/// \file
+/// Can a data set determine X? The verdict comes from the singular values of the column-scaled
+/// closed-form design (MATH.md "Closed form"); the cause, when it cannot, is named in words
+/// from the structure of the data (rotations, AE image positions).
+///
+/// Design (paper Eq. 3 rearranged, one 3-row block per observation i, 12 unknowns):
+///
+///     [x_i R_Bi, z_i R_Bi, R_Bi, -I] (c1; c3; t_X; P) = -t_Bi
+///
+/// c1, c3 are the first and third columns of R_X (times the lateral / axial scale), t_X the
+/// translation of X (tool_T_image), P the AE in the base. y_i is 0 for an in-plane point, so
+/// the second column of R_X does not enter.
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/error.hpp"
+#include "aecal/core/result.hpp"
+
+namespace aecal {
+
+/// Thresholds of the observability verdict.
+struct ObservabilityOptions {
+  /// A data set is observable when sigma_min / sigma_max of the column-scaled design is at
+  /// least this. The singular values come from the 12x12 normal matrix, whose eigenvalues are
+  /// resolved to about eps * lambda_max, i.e. singular values to sqrt(eps) ~ 1.5e-8 relative:
+  /// an exact degeneracy shows up at or below that (measured: 5e-9 for translations only).
+  /// Random tilts of +-30 deg about every axis give ~0.1, +-1 deg ~5e-3 (it grows about as
+  /// 0.27 x the rotation spread in rad). 1e-4 flags data whose weakest direction amplifies
+  /// noise by more than 1e4, e.g. "translations only" with 0.01 deg of robot orientation noise.
+  double min_relative_singular_value = 1e-4;
+  /// Structural checks, used to name the cause. Rotations whose relative rotation vectors
+  /// all lie within this angle [rad] of zero count as "translations only"; whose second
+  /// principal spread is below it, as "about one axis only". 0.2 deg is ten times the robot's
+  /// orientation noise (0.01 deg in SIM.md) and far below any useful protocol's rotations.
+  double min_rotation_spread_rad = 0.2 * M_PI / 180.0;
+  /// AE image positions whose spread (standard deviation) across / along their principal line
+  /// is below this [mm, or px for pixel data] count as "on one line" / "at one position".
+  /// 0.1 mm is a quarter pitch of the default 128-element, 38 mm probe.
+  double min_point_spread_mm = 0.1;
+};
+
+namespace solver_detail {
+
+/// The closed-form design in normal-equation form, accumulated one observation at a time so
+/// 10^5 observations need 12x12 storage. Column scaling (to unit column norms) makes the
+/// singular values comparable across unknowns in mm, unitless and px.
+struct ClosedFormDesign {
+  Eigen::Matrix<double, 12, 12> normal = Eigen::Matrix<double, 12, 12>::Zero();  ///< A^T A
+  Eigen::Matrix<double, 12, 1> rhs = Eigen::Matrix<double, 12, 1>::Zero();       ///< A^T b
+  std::size_t count = 0;
+};
+
+/// The 3x12 block A_i and right side b_i of observation `o` (see the file comment).
+inline void designBlock(const Observation& o, Eigen::Matrix<double, 3, 12>& A_i,
+                        Eigen::Vector3d& b_i) {
+  const Eigen::Matrix3d R = o.base_T_tool.linear();
+  A_i.block<3, 3>(0, 0) = o.p_image.x() * R;
+  A_i.block<3, 3>(0, 3) = o.p_image.z() * R;
+  A_i.block<3, 3>(0, 6) = R;
+  A_i.block<3, 3>(0, 9) = -Eigen::Matrix3d::Identity();
+  b_i = -o.base_T_tool.translation();
+}
+
+/// Throws InvalidArgument naming the first observation with a non-finite pose or point.
+inline void checkFinite(const std::vector<Observation>& observations) {
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const auto& o = observations[i];
+    if (!o.base_T_tool.matrix().allFinite() || !o.p_image.allFinite()) {
+      throw InvalidArgument("observation " + std::to_string(i) +
+                            ": base_T_tool or p_image is not finite (NaN or Inf); remove or "
+                            "re-record it");
+    }
+  }
+}
+
+inline ClosedFormDesign accumulateDesign(const std::vector<Observation>& observations) {
+  ClosedFormDesign d;
+  Eigen::Matrix<double, 3, 12> A_i;
+  Eigen::Vector3d b_i;
+  for (const auto& o : observations) {
+    designBlock(o, A_i, b_i);
+    d.normal.noalias() += A_i.transpose() * A_i;
+    d.rhs.noalias() += A_i.transpose() * b_i;
+    ++d.count;
+  }
+  return d;
+}
+
+/// 1 / column norm of the design (1 for an all-zero column, which then shows as a zero
+/// singular value).
+inline Eigen::Matrix<double, 12, 1> columnScale(const ClosedFormDesign& d) {
+  Eigen::Matrix<double, 12, 1> s;
+  for (int j = 0; j < 12; ++j) {
+    const double n = std::sqrt(d.normal(j, j));
+    s(j) = n > 0 ? 1.0 / n : 1.0;
+  }
+  return s;
+}
+
+/// Singular values of the column-scaled design A D, descending: the square roots of the
+/// eigenvalues of D A^T A D (symmetric PSD, so its SVD is its eigendecomposition).
+inline std::vector<double> scaledSingularValues(const ClosedFormDesign& d) {
+  const Eigen::Matrix<double, 12, 1> s = columnScale(d);
+  const Eigen::Matrix<double, 12, 12> scaled = s.asDiagonal() * d.normal * s.asDiagonal();
+  Eigen::JacobiSVD<Eigen::Matrix<double, 12, 12>> svd(scaled);
+  std::vector<double> out(12);
+  for (int j = 0; j < 12; ++j)
+    out[static_cast<std::size_t>(j)] = std::sqrt(svd.singularValues()(j));
+  return out;
+}
+
+/// Spread of the tool orientations: singular values (descending) of the 3xN matrix of
+/// rotation vectors log(R_mean^T R_i) / sqrt(N), R_mean the chordal mean [rad, RMS].
+inline Eigen::Vector3d rotationSpreadRad(const std::vector<Observation>& observations) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const auto& o : observations) sum += o.base_T_tool.linear();
+  Eigen::JacobiSVD<Eigen::Matrix3d> polar(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R_mean = polar.matrixU() * polar.matrixV().transpose();
+  if (R_mean.determinant() < 0) {
+    Eigen::Matrix3d U = polar.matrixU();
+    U.col(2) *= -1;
+    R_mean = U * polar.matrixV().transpose();
+  }
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& o : observations) {
+    const Eigen::AngleAxisd aa(R_mean.transpose() * o.base_T_tool.linear());
+    const Eigen::Vector3d w = aa.angle() * aa.axis();
+    scatter += w * w.transpose();
+  }
+  scatter /= static_cast<double>(std::max<std::size_t>(observations.size(), 1));
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(scatter);
+  return svd.singularValues().cwiseMax(0.0).cwiseSqrt();
+}
+
+/// Spread of the AE image points (x, z): standard deviations along and across their
+/// principal line (descending), and the spread of z alone [mm or px].
+struct PointSpread {
+  double along = 0, across = 0, depth = 0;
+};
+
+inline PointSpread pointSpread(const std::vector<Observation>& observations) {
+  PointSpread ps;
+  if (observations.empty()) return ps;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& o : observations) mean += Eigen::Vector2d(o.p_image.x(), o.p_image.z());
+  mean /= static_cast<double>(observations.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& o : observations) {
+    const Eigen::Vector2d d = Eigen::Vector2d(o.p_image.x(), o.p_image.z()) - mean;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(observations.size());
+  Eigen::JacobiSVD<Eigen::Matrix2d> svd(cov);
+  ps.along = std::sqrt(std::max(svd.singularValues()(0), 0.0));
+  ps.across = std::sqrt(std::max(svd.singularValues()(1), 0.0));
+  ps.depth = std::sqrt(std::max(cov(1, 1), 0.0));
+  return ps;
+}
+
+inline std::string formatNumber(double v) {
+  std::ostringstream s;
+  s.precision(3);
+  s << v;
+  return s.str();
+}
+
+/// The verdict from an accumulated design; `observations` is only read for naming the cause.
+inline Observability assessDesign(const ClosedFormDesign& d,
+                                  const std::vector<Observation>& observations,
+                                  const ObservabilityOptions& opt) {
+  Observability ob;
+  ob.threshold = opt.min_relative_singular_value;
+  constexpr double kDeg = 180.0 / M_PI;
+  if (d.count < 4) {
+    ob.observable = false;
+    ob.verdict = "too few observations";
+    ob.message = "too few observations: " + std::to_string(d.count) +
+                 " given, the closed form needs at least 4 (12 unknowns, 3 equations each); "
+                 "record more poses";
+    if (d.count > 0) {
+      ob.singular_values = scaledSingularValues(d);
+      ob.condition_number = std::numeric_limits<double>::infinity();
+    }
+    return ob;
+  }
+  ob.singular_values = scaledSingularValues(d);
+  const double s_max = ob.singular_values.front();
+  const double s_min = ob.singular_values.back();
+  ob.condition_number = s_min > 0 ? s_max / s_min : std::numeric_limits<double>::infinity();
+  const double relative = s_max > 0 ? s_min / s_max : 0.0;
+  const std::string numbers = "smallest relative singular value " + formatNumber(relative) +
+                              " (threshold " + formatNumber(opt.min_relative_singular_value) +
+                              "), condition number " + formatNumber(ob.condition_number);
+  if (relative >= opt.min_relative_singular_value) {
+    ob.observable = true;
+    ob.verdict = "observable";
+    ob.message = "observable: " + numbers;
+    return ob;
+  }
+  ob.observable = false;
+  // Name the cause, most degenerate first.
+  const Eigen::Vector3d rot = rotationSpreadRad(observations);
+  const PointSpread pts = pointSpread(observations);
+  if (pts.along < opt.min_point_spread_mm) {
+    ob.verdict = "AE at one image position";
+    ob.message = "AE at one image position (spread " + formatNumber(pts.along) +
+                 "): move the AE to different lateral and axial positions in the image; " + numbers;
+  } else if (rot(0) < opt.min_rotation_spread_rad) {
+    ob.verdict = "translations only";
+    ob.message = "translations only (rotation spread " + formatNumber(rot(0) * kDeg) +
+                 " deg): add poses rotated about at least two different axes; " + numbers;
+  } else if (rot(1) < opt.min_rotation_spread_rad) {
+    ob.verdict = "rotations about one axis only";
+    ob.message = "rotations about one axis only (spread about a second axis " +
+                 formatNumber(rot(1) * kDeg) + " deg): add poses rotated about a second axis; " +
+                 numbers;
+  } else if (pts.depth < opt.min_point_spread_mm) {
+    ob.verdict = "AE points at one depth";
+    ob.message = "AE points at one depth (axial spread " + formatNumber(pts.depth) +
+                 "): place the AE at different depths in the image; " + numbers;
+  } else if (pts.across < opt.min_point_spread_mm) {
+    ob.verdict = "AE points on one line";
+    ob.message = "AE points on one line in the image (spread across it " +
+                 formatNumber(pts.across) +
+                 "): place the AE at positions that span an area of the image; " + numbers;
+  } else {
+    ob.verdict = "ill-conditioned";
+    ob.message = "ill-conditioned: no single cause found (rotation spreads " +
+                 formatNumber(rot(0) * kDeg) + ", " + formatNumber(rot(1) * kDeg) +
+                 " deg); use larger rotations about all three axes and a wider spread of AE "
+                 "positions; " +
+                 numbers;
+  }
+  return ob;
+}
+
+}  // namespace solver_detail
+
+/// Whether the closed-form design of `observations` determines X and P, and if not, why.
+///
+/// Observable iff sigma_min / sigma_max of the column-scaled 3N x 12 design (see the file
+/// comment) is at least `opt.min_relative_singular_value`. Fills the singular values
+/// (descending, of the scaled design), the condition number sigma_max / sigma_min, the
+/// threshold, a short verdict ("observable", "too few observations", "translations only",
+/// "rotations about one axis only", "AE points at one depth", "AE points on one line",
+/// "AE at one image position", "ill-conditioned") and a sentence with the numbers and what to
+/// do. The linear design is the same with and without scale estimation (c1, c3 are free
+/// 3-vectors either way), so `estimate_scale` only adds the scale to the message.
+/// Never throws for degenerate data; throws InvalidArgument for a non-finite observation.
+inline Observability assessObservability(const std::vector<Observation>& observations,
+                                         bool estimate_scale, const ObservabilityOptions& opt) {
+  solver_detail::checkFinite(observations);
+  Observability ob =
+      solver_detail::assessDesign(solver_detail::accumulateDesign(observations), observations, opt);
+  if (estimate_scale) ob.message += " (lateral and axial scale estimated)";
+  return ob;
+}
+
+/// As above with the default thresholds.
+inline Observability assessObservability(const std::vector<Observation>& observations,
+                                         bool estimate_scale = false) {
+  return assessObservability(observations, estimate_scale, ObservabilityOptions{});
+}
+
+}  // namespace aecal
