@@ -14,6 +14,10 @@ option(AECAL_BUILD_APPS "Build the aecal command-line tools" ${AECAL_MAIN_PROJEC
 option(AECAL_BUILD_BENCHMARKS "Build the benchmark programs" ${AECAL_MAIN_PROJECT})
 option(AECAL_WERROR "Treat warnings as errors in our own targets" OFF)
 option(AECAL_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+set(AECAL_FUZZ_SECONDS 10 CACHE STRING "How long each fuzz test runs [s]")
+if(AECAL_BUILD_FUZZERS)
+  add_custom_target(aecal_fuzzers)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -37,3 +37,29 @@ function(aecal_test)
     aecal_warnings)
   catch_discover_tests(${T_NAME} TEST_PREFIX "${T_NAME}:" DISCOVERY_TIMEOUT 60)
 endfunction()
+
+# aecal_fuzzer(NAME <name> SOURCES ... LIBS ... [CORPUS <dir>]): a libFuzzer target, built only
+# with -DAECAL_BUILD_FUZZERS=ON and clang, part of target aecal_fuzzers, and a ctest test labelled
+# "fuzz" that runs it for AECAL_FUZZ_SECONDS on a copy of the committed seed corpus.
+function(aecal_fuzzer)
+  if(NOT AECAL_BUILD_FUZZERS)
+    return()
+  endif()
+  cmake_parse_arguments(F "" "NAME;CORPUS" "SOURCES;LIBS" ${ARGN})
+  add_executable(${F_NAME} ${F_SOURCES})
+  target_compile_options(${F_NAME} PRIVATE -fsanitize=fuzzer,address,undefined
+    -fno-sanitize-recover=undefined)
+  target_link_options(${F_NAME} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${F_NAME} PRIVATE ${F_LIBS})
+  add_dependencies(aecal_fuzzers ${F_NAME})
+  set(work ${CMAKE_CURRENT_BINARY_DIR}/${F_NAME}_corpus)
+  if(F_CORPUS)
+    set(seed ${F_CORPUS})
+  else()
+    set(seed "")
+  endif()
+  add_test(NAME fuzz.${F_NAME}
+    COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+      sh -c "rm -rf '${work}' && mkdir -p '${work}' && { [ -z '${seed}' ] || cp -r '${seed}'/. '${work}'/; } && '$<TARGET_FILE:${F_NAME}>' -max_total_time=${AECAL_FUZZ_SECONDS} -print_final_stats=1 '${work}'")
+  set_tests_properties(fuzz.${F_NAME} PROPERTIES LABELS fuzz TIMEOUT 300)
+endfunction()

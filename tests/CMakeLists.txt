@@ -26,3 +26,14 @@ add_test(NAME package.installed_example
     -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
     -P ${PROJECT_SOURCE_DIR}/cmake/TestInstalledPackage.cmake)
 set_tests_properties(package.installed_example PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The libFuzzer targets need clang: when it is installed, one test builds them in a separate
+# clang tree and runs each briefly (cmake/RunFuzzers.cmake). Not when we are that tree.
+find_program(AECAL_CLANGXX NAMES clang++ clang++-14)
+if(AECAL_CLANGXX AND NOT AECAL_BUILD_FUZZERS)
+  add_test(NAME fuzz.clang_build_and_run
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DWORK_DIR=${PROJECT_BINARY_DIR}/fuzz -DCLANGXX=${AECAL_CLANGXX} -DSECONDS=${AECAL_FUZZ_SECONDS}
+      -P ${PROJECT_SOURCE_DIR}/cmake/RunFuzzers.cmake)
+  set_tests_properties(fuzz.clang_build_and_run PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE)
+endif()
