@@ -16,8 +16,9 @@ namespace aecal::serial_ae {
 
 /// Which reading read() returns when several are waiting.
 enum class ReadPolicy {
-  /// The newest reading whose line was completed after read() was called; older buffered lines
-  /// are parsed (and counted) but dropped. What a static measurement after a move needs: a
+  /// The first reading whose line was completed after read() was called (the newest, if one
+  /// chunk completes several); lines buffered before the call are parsed (and counted) but
+  /// dropped. What a static measurement after a move needs: a
   /// reading taken while the arm was still moving is never returned. Costs up to one frame.
   Fresh,
   /// Every valid reading in arrival order (at most SerialAeOptions::max_queued kept, oldest
