@@ -1,0 +1,6 @@
+# aecal::ceres: the Ceres refinement, the default pipeline (`calibrate`: closed form -> RANSAC
+# -> Ceres) and resampling uncertainty. Only src/refine.cpp includes Ceres headers, so a change
+# elsewhere recompiles no Ceres code.
+aecal_module(NAME ceres
+  SOURCES src/refine.cpp src/pipeline.cpp src/bootstrap.cpp
+  PUBLIC_DEPS aecal::core Ceres::ceres)

@@ -1,0 +1,104 @@
+#pragma once
+/// \file
+/// Nonlinear least-squares refinement of B_i X p_i = P (paper Eq. 3) with Ceres 2.1: X on
+/// SE(3), P in R^3, optional lateral/axial scales, optional robust loss, and the covariance of
+/// X and P at the solution. This header includes no Ceres header; only refine.cpp does.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/probe.hpp"
+#include "aecal/core/result.hpp"
+#include "aecal/core/uncertainty.hpp"
+
+namespace aecal {
+
+/// Where the residual of one observation lives.
+enum class ResidualFrame {
+  /// e_i = diag(sigma)^-1 (X^-1 B_i^-1 P - s ∘ p_i): image frame, whitened per axis by
+  /// NoiseSigmas (lateral, elevational, axial). The maximum-likelihood estimator for Gaussian
+  /// image noise; its covariance (J^T J)^-1 is the Cramér–Rao bound. Default.
+  Image,
+  /// e_i = (B_i X (s ∘ p_i) - P) / sigma_base: base frame, isotropic (MATH.md). Unbiased but
+  /// not efficient when the image noise is anisotropic; kept for comparison with the paper.
+  Base,
+};
+
+/// Robust loss rho(|e_i|^2) applied to each observation's whitened 3-vector residual.
+enum class RobustLoss {
+  None,    ///< plain least squares
+  Huber,   ///< quadratic up to |e| = loss_scale, linear beyond
+  Cauchy,  ///< log(1 + |e|^2 / loss_scale^2): outliers lose influence entirely
+};
+
+/// How the covariance is scaled.
+enum class CovarianceScaling {
+  /// (J^T J)^-1 with the given sigmas taken as true: the Cramér–Rao bound.
+  Known,
+  /// times the reduced chi-square chi2 / (3n - k) of the fit (sigmas known only up to a factor).
+  Estimated,
+  /// times max(1, reduced chi-square): never claims better than the stated sigmas, grows when
+  /// the residuals say the noise is larger (unmodelled robot pose noise, a bad SOS). Default.
+  Conservative,
+};
+
+/// Human-readable names, as the CLI and the result JSON spell them.
+inline const char* toString(ResidualFrame f) {
+  return f == ResidualFrame::Image ? "image" : "base";
+}
+inline const char* toString(RobustLoss l) {
+  switch (l) {
+    case RobustLoss::None:
+      return "none";
+    case RobustLoss::Huber:
+      return "huber";
+    case RobustLoss::Cauchy:
+      return "cauchy";
+  }
+  return "none";
+}
+
+/// Options of refine().
+struct RefineOptions {
+  ResidualFrame frame = ResidualFrame::Image;
+  NoiseSigmas sigma;  ///< image-frame noise, for ResidualFrame::Image [mm]
+  /// Isotropic sigma of the base-frame residual [mm]; 0 = the RMS of `sigma`'s three axes.
+  double base_sigma_mm = 0.0;
+  RobustLoss loss = RobustLoss::None;
+  /// Where the robust loss bends, in whitened units (sigmas of the 3-vector residual norm).
+  double loss_scale = 3.0;
+  /// Estimate the lateral and axial scale (s_x, s_z) of p (pixel spacing, SOS error) as well.
+  bool estimate_scale = false;
+  bool compute_covariance = true;  ///< fill covariance_X, covariance_P and corner_sigma_mm
+  CovarianceScaling covariance_scaling = CovarianceScaling::Conservative;
+  ProbeGeometry probe;  ///< for the image corners of corner_sigma_mm
+  int max_iterations = 100;
+  /// Ceres stopping tolerances (relative cost change, max-norm gradient, relative step).
+  double function_tolerance = 1e-14;
+  double gradient_tolerance = 1e-14;
+  double parameter_tolerance = 1e-12;
+
+  /// True when every field is usable; otherwise `why` (if given) says which and why.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Refine `initial` (its tool_T_image, P_base and scale are the starting point) on
+/// `observations` by Levenberg–Marquardt over X ∈ SE(3) (Ceres ProductManifold of
+/// EigenQuaternionManifold and EuclideanManifold<3>), P ∈ R^3 and, with estimate_scale,
+/// (s_x, s_z). Returns a copy of `initial` with X, P, scale, residuals_mm (|B_i X s∘p_i - P|,
+/// input order), the covariances (tangent of X ordered (rho, omega), right perturbation
+/// X exp(xi^), see result.hpp) and corner_sigma_mm filled, `summary` set to the Ceres run
+/// (solver "ceres"; costs are 1/2 sum |e_i|^2 in whitened units) and that summary appended
+/// to `stages`. Never throws for non-convergence (summary.converged = false says it); throws
+/// InvalidArgument for invalid options or fewer than 3 observations.
+CalibrationResult refine(const std::vector<Observation>& observations,
+                         const CalibrationResult& initial, const RefineOptions& options = {});
+
+/// The cost refine() minimises, 1/2 sum_i rho(|e_i|^2), evaluated at `result` without solving.
+double refineCost(const std::vector<Observation>& observations, const CalibrationResult& result,
+                  const RefineOptions& options = {});
+
+}  // namespace aecal

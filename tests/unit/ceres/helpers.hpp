@@ -1,0 +1,78 @@
+#pragma once
+// Helpers shared by the aecal::ceres tests: noise injection that matches the image-frame noise
+// model exactly, outliers, and errors against the truth.
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/probe.hpp"
+#include "aecal/core/uncertainty.hpp"
+#include "aecal_test/synthetic.hpp"
+
+namespace aecal::test {
+
+/// Adds image-frame noise to a noise-free data set with truth X: lateral and axial noise on p,
+/// and an elevational offset e of the AE from the mid-plane, realised by moving the probe:
+/// B' = B X T(-e y) X^-1, so that B' X (p + e y) = P (the AE is at image y = e, reported 0).
+inline void addImageNoise(Dataset& d, const NoiseSigmas& s, std::mt19937_64& rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Eigen::Isometry3d X = d.truth->tool_T_image;
+  for (Observation& o : d.observations) {
+    o.p_image.x() += s.lateral_mm * n01(rng);
+    o.p_image.z() += s.axial_mm * n01(rng);
+    Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+    shift.translation() = Eigen::Vector3d(0.0, -s.elevational_mm * n01(rng), 0.0);
+    o.base_T_tool = o.base_T_tool * X * shift * X.inverse();
+  }
+}
+
+/// Moves p of every `every`-th observation by a random direction in the image plane with a
+/// length uniform in [min_mm, max_mm]; returns their indices (ascending).
+inline std::vector<std::size_t> addOutliers(Dataset& d, std::size_t every, double min_mm,
+                                            double max_mm, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<std::size_t> idx;
+  for (std::size_t i = 0; i < d.observations.size(); i += every) {
+    const double a = 2.0 * M_PI * u(rng);
+    const double len = min_mm + (max_mm - min_mm) * u(rng);
+    d.observations[i].p_image += len * Eigen::Vector3d(std::cos(a), 0.0, std::sin(a));
+    idx.push_back(i);
+  }
+  return idx;
+}
+
+/// Largest corner distance |X c - X_true c| over the probe's four corners [mm].
+inline double maxCornerErrorMm(const Eigen::Isometry3d& X, const Eigen::Isometry3d& X_true,
+                               const ProbeGeometry& probe = {}) {
+  double m = 0;
+  for (const auto& c : probe.corners()) m = std::max(m, (X * c - X_true * c).norm());
+  return m;
+}
+
+/// Rotation angle between two transforms [rad] and translation distance [mm].
+inline double rotationErrorRad(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
+  return Eigen::AngleAxisd(A.linear().transpose() * B.linear()).angle();
+}
+inline double translationErrorMm(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
+  return (A.translation() - B.translation()).norm();
+}
+
+/// A rigid perturbation: rotation by `angle_rad` about a random axis, translation of
+/// `offset_mm` in a random direction.
+inline Eigen::Isometry3d randomPerturbation(std::mt19937_64& rng, double angle_rad,
+                                            double offset_mm) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+  const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = axisAngle(angle_rad * axis);
+  T.translation() = offset_mm * dir;
+  return T;
+}
+
+}  // namespace aecal::test
