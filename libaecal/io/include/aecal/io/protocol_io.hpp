@@ -1,0 +1,32 @@
+#pragma once
+/// \file
+/// Protocol JSON (docs/formats.md):
+///
+///     {"name": "mine", "description": "...",
+///      "targets": [{"rotation_deg": [0, 30, 0], "ae_xz_mm": [-10, 18], "label": "rot_y+30"}]}
+///
+/// Rotations are rotation vectors in image axes written in degrees for humans and held in
+/// radians in memory (ProtocolTarget::rotation_rad = rotation_deg * pi / 180).
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "aecal/core/protocol.hpp"
+
+namespace aecal::io {
+
+/// The protocol as JSON (degrees).
+nlohmann::json protocolToJson(const Protocol& protocol);
+
+/// Parses a protocol JSON; errors name `source_name`, the target index and the field.
+Protocol protocolFromJson(const nlohmann::json& j, const std::string& source_name);
+
+/// Reads a protocol file; errors also carry the line and column of the bad field.
+Protocol readProtocol(const std::filesystem::path& path);
+
+/// Writes protocolToJson(protocol) (e.g. to start a custom protocol from the "full" one).
+void writeProtocol(const Protocol& protocol, const std::filesystem::path& path);
+
+}  // namespace aecal::io

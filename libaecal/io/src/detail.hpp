@@ -1,0 +1,161 @@
+#pragma once
+/// \file
+/// Internal helpers of aecal::io (not installed): whole-file text I/O, number formatting,
+/// JSON access with error locations, and shared validation.
+
+#include <cstddef>
+#include <filesystem>
+#include <initializer_list>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "aecal/core/dataset.hpp"
+
+namespace aecal::io::detail {
+
+/// Whole file as bytes; IoError naming `what` and the path when it cannot be opened/read.
+std::string readTextFile(const std::filesystem::path& path, std::string_view what);
+
+/// Writes `text` to `path` through a temporary file in the same directory and a rename, so a
+/// reader never sees half a file. IoError naming the path on failure.
+void writeTextFile(const std::filesystem::path& path, std::string_view text);
+
+/// 1-based (line, column) of byte `offset` in `text`; column counts bytes.
+std::pair<std::size_t, std::size_t> lineColumn(std::string_view text, std::size_t offset);
+
+/// Shortest decimal form that reads back to the same double (at most 17 significant digits).
+std::string formatDouble(double v);
+
+/// Tolerance on |R^T R - I| entries for a rotation read from a file.
+inline constexpr double kOrthonormalTolerance = 1e-6;
+
+/// Empty when R is a rotation (orthonormal within kOrthonormalTolerance, det > 0); otherwise
+/// the problem in words with the numbers.
+std::string rotationProblem(const Eigen::Matrix3d& R);
+
+/// Empty when `tag` can be stored in both formats; otherwise why not.
+std::string tagProblem(const std::string& tag);
+
+/// Throws InvalidArgument if the data set cannot be written losslessly (non-finite numbers,
+/// p.y != 0, bad tags, a pose that is not rigid).
+void validateForWrite(const Dataset& dataset);
+
+/// "mm" / "px".
+std::string unitName(PointUnit unit);
+
+/// Byte offset in `text` of the value at the JSON pointer `tokens`, or of the deepest
+/// existing ancestor when the path does not fully exist. nullopt if `text` is not JSON.
+std::optional<std::size_t> locateJsonPointer(std::string_view text,
+                                             const std::vector<std::string>& tokens);
+
+/// Parses `text` as JSON; a syntax error becomes a ParseError at its line and column.
+nlohmann::json parseJsonText(std::string_view text, const std::string& source_name);
+
+/// The origin of a JSON value for error messages: a name and, when known, the text it was
+/// parsed from (to turn a JSON pointer into a line and column).
+struct JsonSource {
+  std::string name;
+  std::string_view text;  ///< empty when unknown
+};
+
+/// Read access to a JSON value that knows where it is: every failed expectation throws a
+/// ParseError naming the source, the line/column (when the text is known), the JSON pointer
+/// and what was expected.
+class JsonCursor {
+ public:
+  JsonCursor(const nlohmann::json& root, const JsonSource& source);
+
+  const nlohmann::json& value() const { return *value_; }
+  /// RFC 6901 pointer of this value ("" for the root).
+  std::string pointer() const;
+  /// Words added to every message (e.g. "target 3 \"rot_x+30\"").
+  JsonCursor withContext(std::string context) const;
+
+  [[noreturn]] void fail(const std::string& message) const;
+  /// fail("expected <expected>, found <the value>").
+  [[noreturn]] void expected(const std::string& what) const;
+
+  bool isNull() const { return value_->is_null(); }
+  /// Requires an object whose keys are all in `allowed`.
+  void requireObject(std::initializer_list<std::string_view> allowed) const;
+  /// Requires an object (keys unchecked).
+  void requireObject() const;
+  /// The member `key` of an object; fails naming the key's pointer when absent.
+  JsonCursor member(std::string_view key) const;
+  /// The member `key`, or nullopt when it is absent or null.
+  std::optional<JsonCursor> optionalMember(std::string_view key) const;
+  /// Requires an array, optionally of exactly `expected_size` elements.
+  std::size_t arraySize(std::optional<std::size_t> expected_size = std::nullopt) const;
+  JsonCursor element(std::size_t i) const;
+
+  /// A finite number.
+  double finiteNumber() const;
+  /// A number, or one of the strings "Infinity", "-Infinity", "NaN".
+  double numberOrNonFinite() const;
+  int integer() const;
+  std::size_t index() const;
+  bool boolean() const;
+  std::string string() const;
+  /// An array of N finite numbers.
+  template <int N>
+  Eigen::Matrix<double, N, 1> vector() const {
+    arraySize(N);
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v(i) = element(static_cast<std::size_t>(i)).finiteNumber();
+    return v;
+  }
+  /// Rows x Cols as an array of row arrays; numbers finite unless `allow_non_finite`.
+  template <int Rows, int Cols>
+  Eigen::Matrix<double, Rows, Cols> matrix(bool allow_non_finite = false) const {
+    arraySize(Rows);
+    Eigen::Matrix<double, Rows, Cols> m;
+    for (int r = 0; r < Rows; ++r) {
+      const JsonCursor row = element(static_cast<std::size_t>(r));
+      row.arraySize(Cols);
+      for (int c = 0; c < Cols; ++c) {
+        const JsonCursor e = row.element(static_cast<std::size_t>(c));
+        m(r, c) = allow_non_finite ? e.numberOrNonFinite() : e.finiteNumber();
+      }
+    }
+    return m;
+  }
+  /// A rigid transform as a row-major 4x4 (last row exactly 0 0 0 1, rotation checked).
+  Eigen::Isometry3d rigidTransform() const;
+  /// Requires "format" == `format` and "version" <= `max_version`; returns the version.
+  int checkFormat(std::string_view format, int max_version) const;
+
+ private:
+  JsonCursor(const nlohmann::json* value, std::vector<std::string> path, const JsonSource* source,
+             std::string context);
+  const nlohmann::json* value_;
+  std::vector<std::string> path_;
+  const JsonSource* source_;
+  std::string context_;
+};
+
+/// JSON of a rigid transform: row-major 4x4.
+nlohmann::json transformToJson(const Eigen::Isometry3d& T);
+/// A finite number as JSON, or "Infinity" / "-Infinity" / "NaN".
+nlohmann::json numberToJson(double v);
+
+/// Probe geometry <-> JSON {"element_count", "aperture_mm", "sampling_rate_hz", "sos_m_per_s",
+/// "depth_mm"}; reading requires all keys and positive values.
+nlohmann::json probeToJson(const ProbeGeometry& probe);
+ProbeGeometry probeFromJson(const JsonCursor& c);
+/// Ground truth <-> JSON {"tool_T_image", "P_base_mm", "sos_true_m_per_s"}.
+nlohmann::json truthToJson(const GroundTruth& truth);
+GroundTruth truthFromJson(const JsonCursor& c);
+/// TC profile <-> JSON {"y_mm": [...], "tc": [...]} (equal lengths).
+nlohmann::json tcProfileToJson(const std::vector<TcSample>& profile);
+std::vector<TcSample> tcProfileFromJson(const JsonCursor& c);
+/// "mm" -> Millimetre, "px" -> Pixel; otherwise fails at the cursor.
+PointUnit unitFromJson(const JsonCursor& c);
+
+}  // namespace aecal::io::detail

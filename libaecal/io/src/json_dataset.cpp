@@ -1,0 +1,109 @@
+// The one-file JSON data set ("format": "aecal-dataset") and the pieces the CSV sidecar shares.
+#include <fmt/format.h>
+
+#include "aecal/core/error.hpp"
+#include "aecal/io/dataset_io.hpp"
+#include "detail.hpp"
+
+namespace aecal::io {
+
+using nlohmann::json;
+
+namespace {
+
+json readingToJson(const AeReading& r) {
+  return {{"ntotal", r.ntotal},
+          {"dly_samples", r.dly_samples},
+          {"es", r.es},
+          {"tc", r.tc},
+          {"t_s", r.t_s}};
+}
+
+AeReading readingFromJson(const detail::JsonCursor& c) {
+  c.requireObject({"ntotal", "dly_samples", "es", "tc", "t_s"});
+  AeReading r;
+  r.ntotal = c.member("ntotal").integer();
+  r.dly_samples = c.member("dly_samples").finiteNumber();
+  r.es = c.member("es").integer();
+  r.tc = c.member("tc").integer();
+  if (const auto t = c.optionalMember("t_s")) r.t_s = t->finiteNumber();
+  return r;
+}
+
+Observation observationFromJson(const detail::JsonCursor& c) {
+  c.requireObject({"time_s", "base_T_tool", "p_image_xz", "reading", "tags", "tc_profile"});
+  Observation ob;
+  if (const auto t = c.optionalMember("time_s")) ob.time_s = t->finiteNumber();
+  ob.base_T_tool = c.member("base_T_tool").rigidTransform();
+  const Eigen::Vector2d xz = c.member("p_image_xz").vector<2>();
+  ob.p_image = Eigen::Vector3d(xz.x(), 0.0, xz.y());
+  if (const auto r = c.optionalMember("reading")) ob.reading = readingFromJson(*r);
+  if (const auto tags = c.optionalMember("tags")) {
+    const std::size_t n = tags->arraySize();
+    for (std::size_t k = 0; k < n; ++k) {
+      const detail::JsonCursor tc = tags->element(k);
+      std::string tag = tc.string();
+      if (const std::string p = detail::tagProblem(tag); !p.empty()) tc.fail(p);
+      ob.tags.push_back(std::move(tag));
+    }
+  }
+  if (const auto p = c.optionalMember("tc_profile")) ob.tc_profile = detail::tcProfileFromJson(*p);
+  return ob;
+}
+
+Dataset datasetFromCursor(const detail::JsonCursor& c) {
+  c.checkFormat("aecal-dataset", kDatasetFormatVersion);
+  c.requireObject({"format", "version", "unit", "probe", "provenance", "truth", "observations"});
+  Dataset d;
+  d.unit = detail::unitFromJson(c.member("unit"));
+  d.probe = detail::probeFromJson(c.member("probe"));
+  if (const auto p = c.optionalMember("provenance")) d.provenance = p->string();
+  if (const auto t = c.optionalMember("truth")) d.truth = detail::truthFromJson(*t);
+  const detail::JsonCursor obs = c.member("observations");
+  const std::size_t n = obs.arraySize();
+  d.observations.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) d.observations.push_back(observationFromJson(obs.element(i)));
+  return d;
+}
+
+}  // namespace
+
+json datasetToJson(const Dataset& dataset) {
+  detail::validateForWrite(dataset);
+  json obs = json::array();
+  for (const Observation& ob : dataset.observations) {
+    json o = {{"time_s", ob.time_s},
+              {"base_T_tool", detail::transformToJson(ob.base_T_tool)},
+              {"p_image_xz", {ob.p_image.x(), ob.p_image.z()}}};
+    if (ob.reading) o["reading"] = readingToJson(*ob.reading);
+    if (!ob.tags.empty()) o["tags"] = ob.tags;
+    if (!ob.tc_profile.empty()) o["tc_profile"] = detail::tcProfileToJson(ob.tc_profile);
+    obs.push_back(std::move(o));
+  }
+  json j = {{"format", "aecal-dataset"},
+            {"version", kDatasetFormatVersion},
+            {"unit", detail::unitName(dataset.unit)},
+            {"probe", detail::probeToJson(dataset.probe)},
+            {"provenance", dataset.provenance}};
+  if (dataset.truth) j["truth"] = detail::truthToJson(*dataset.truth);
+  j["observations"] = std::move(obs);
+  return j;
+}
+
+Dataset datasetFromJson(const json& j, const std::string& source_name) {
+  const detail::JsonSource source{source_name, {}};
+  return datasetFromCursor(detail::JsonCursor(j, source));
+}
+
+namespace detail {
+
+Dataset readDatasetJsonFile(const std::filesystem::path& path) {
+  const std::string text = readTextFile(path, "data set");
+  const JsonSource source{path.string(), text};
+  const json j = parseJsonText(text, source.name);
+  return datasetFromCursor(JsonCursor(j, source));
+}
+
+}  // namespace detail
+
+}  // namespace aecal::io

@@ -1,0 +1,83 @@
+// Protocol JSON: rotations in degrees in the file, radians in memory.
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "aecal/core/error.hpp"
+#include "aecal/io/protocol_io.hpp"
+#include "detail.hpp"
+
+namespace aecal::io {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kRadPerDeg = M_PI / 180.0;
+
+Protocol protocolFromCursor(const detail::JsonCursor& c) {
+  c.requireObject({"name", "description", "targets"});
+  Protocol p;
+  p.name = c.member("name").string();
+  if (const auto d = c.optionalMember("description")) p.description = d->string();
+  const detail::JsonCursor targets = c.member("targets");
+  const std::size_t n = targets.arraySize();
+  if (n == 0) targets.fail("a protocol needs at least one target");
+  for (std::size_t i = 0; i < n; ++i) {
+    detail::JsonCursor t = targets.element(i).withContext(fmt::format("target {}", i));
+    t.requireObject({"rotation_deg", "ae_xz_mm", "label"});
+    ProtocolTarget target;
+    if (const auto l = t.optionalMember("label")) {
+      target.label = l->string();
+      if (const std::string problem = detail::tagProblem(target.label); !problem.empty()) {
+        l->fail("the label becomes a tag: " + problem);
+      }
+      t = targets.element(i).withContext(fmt::format("target {} \"{}\"", i, target.label));
+    }
+    const detail::JsonCursor rot = t.member("rotation_deg");
+    const Eigen::Vector3d deg = rot.vector<3>();
+    if (deg.norm() > 180.0) {
+      rot.fail(fmt::format("a rotation of {:.4g} deg; a rotation vector's angle is at most 180",
+                           deg.norm()));
+    }
+    target.rotation_rad = deg * kRadPerDeg;
+    const detail::JsonCursor xz = t.member("ae_xz_mm");
+    target.ae_xz_mm = xz.vector<2>();
+    if (!(target.ae_xz_mm.y() > 0)) {
+      xz.element(1).expected("a depth z > 0 mm (the AE must be below the array)");
+    }
+    p.targets.push_back(std::move(target));
+  }
+  return p;
+}
+
+}  // namespace
+
+json protocolToJson(const Protocol& protocol) {
+  json targets = json::array();
+  for (const ProtocolTarget& t : protocol.targets) {
+    const Eigen::Vector3d deg = t.rotation_rad / kRadPerDeg;
+    targets.push_back({{"rotation_deg", {deg.x(), deg.y(), deg.z()}},
+                       {"ae_xz_mm", {t.ae_xz_mm.x(), t.ae_xz_mm.y()}},
+                       {"label", t.label}});
+  }
+  return {{"name", protocol.name}, {"description", protocol.description}, {"targets", targets}};
+}
+
+Protocol protocolFromJson(const json& j, const std::string& source_name) {
+  const detail::JsonSource source{source_name, {}};
+  return protocolFromCursor(detail::JsonCursor(j, source));
+}
+
+Protocol readProtocol(const std::filesystem::path& path) {
+  const std::string text = detail::readTextFile(path, "protocol file");
+  const detail::JsonSource source{path.string(), text};
+  const json j = detail::parseJsonText(text, source.name);
+  return protocolFromCursor(detail::JsonCursor(j, source));
+}
+
+void writeProtocol(const Protocol& protocol, const std::filesystem::path& path) {
+  detail::writeTextFile(path, protocolToJson(protocol).dump(2) + "\n");
+}
+
+}  // namespace aecal::io

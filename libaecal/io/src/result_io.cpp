@@ -1,0 +1,252 @@
+// The result JSON ("format": "aecal-result", "version": 1), docs/formats.md.
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "aecal/core/error.hpp"
+#include "aecal/io/result_io.hpp"
+#include "detail.hpp"
+
+namespace aecal::io {
+
+using nlohmann::json;
+
+namespace {
+
+/// Tolerance for the human-readable quaternion/translation agreeing with the matrix: the same
+/// as the orthonormality tolerance, so 9 significant digits typed by hand pass.
+constexpr double kConsistencyTolerance = 1e-6;
+
+json numbers(const double* v, std::size_t n) {
+  json a = json::array();
+  for (std::size_t i = 0; i < n; ++i) a.push_back(detail::numberToJson(v[i]));
+  return a;
+}
+
+template <class M>
+json matrixRows(const M& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    json row = json::array();
+    for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(detail::numberToJson(m(r, c)));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+json summaryToJson(const SolverSummary& s) {
+  return {{"solver", s.solver},
+          {"converged", s.converged},
+          {"iterations", s.iterations},
+          {"initial_cost", detail::numberToJson(s.initial_cost)},
+          {"final_cost", detail::numberToJson(s.final_cost)},
+          {"termination", s.termination},
+          {"message", s.message},
+          {"wall_time_s", detail::numberToJson(s.wall_time_s)},
+          {"cost_history", numbers(s.cost_history.data(), s.cost_history.size())}};
+}
+
+std::vector<double> numberList(const detail::JsonCursor& c) {
+  const std::size_t n = c.arraySize();
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = c.element(i).numberOrNonFinite();
+  return v;
+}
+
+SolverSummary summaryFromJson(const detail::JsonCursor& c) {
+  c.requireObject({"solver", "converged", "iterations", "initial_cost", "final_cost", "termination",
+                   "message", "wall_time_s", "cost_history"});
+  SolverSummary s;
+  s.solver = c.member("solver").string();
+  s.converged = c.member("converged").boolean();
+  if (const auto v = c.optionalMember("iterations")) s.iterations = v->integer();
+  if (const auto v = c.optionalMember("initial_cost")) s.initial_cost = v->numberOrNonFinite();
+  if (const auto v = c.optionalMember("final_cost")) s.final_cost = v->numberOrNonFinite();
+  if (const auto v = c.optionalMember("termination")) s.termination = v->string();
+  if (const auto v = c.optionalMember("message")) s.message = v->string();
+  if (const auto v = c.optionalMember("wall_time_s")) s.wall_time_s = v->numberOrNonFinite();
+  if (const auto v = c.optionalMember("cost_history")) s.cost_history = numberList(*v);
+  return s;
+}
+
+template <int N>
+Eigen::Matrix<double, N, N> covarianceFromJson(const detail::JsonCursor& c) {
+  const Eigen::Matrix<double, N, N> m = c.matrix<N, N>(/*allow_non_finite=*/false);
+  // Symmetric to rounding: both triangles are written from the same solver output, so any
+  // asymmetry beyond a relative 1e-9 is an edit error.
+  const double scale = std::max(1.0, m.cwiseAbs().maxCoeff());
+  if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    c.fail("a covariance must be symmetric");
+  for (int i = 0; i < N; ++i) {
+    if (m(i, i) < 0) {
+      c.element(static_cast<std::size_t>(i))
+          .element(static_cast<std::size_t>(i))
+          .expected("a variance >= 0 on the diagonal");
+    }
+  }
+  return m;
+}
+
+}  // namespace
+
+json resultToJson(const CalibrationResult& r) {
+  const Eigen::Isometry3d& X = r.tool_T_image;
+  Eigen::Quaterniond q(Eigen::Matrix3d(X.linear()));
+  q.normalize();
+  if (q.w() < 0) q.coeffs() = -q.coeffs();  // canonical sign: w >= 0
+  const Eigen::Vector3d t = X.translation();
+  json stages = json::array();
+  for (const SolverSummary& s : r.stages) stages.push_back(summaryToJson(s));
+  json j = {{"format", "aecal-result"},
+            {"version", kResultFormatVersion},
+            {"tool_T_image",
+             {{"matrix", matrixRows(X.matrix())},
+              {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+              {"translation_mm", {t.x(), t.y(), t.z()}}}},
+            {"P_base_mm", numbers(r.P_base.data(), 3)},
+            {"scale_xz", numbers(r.scale.data(), 2)},
+            {"scale_estimated", r.scale_estimated},
+            {"covariance_X", r.covariance_X ? matrixRows(*r.covariance_X) : json()},
+            {"covariance_P_mm2", r.covariance_P ? matrixRows(*r.covariance_P) : json()},
+            {"corner_sigma_mm", r.corner_sigma_mm ? numbers(r.corner_sigma_mm->data(), 4) : json()},
+            {"observability",
+             {{"observable", r.observability.observable},
+              {"verdict", r.observability.verdict},
+              {"singular_values", numbers(r.observability.singular_values.data(),
+                                          r.observability.singular_values.size())},
+              {"condition_number", detail::numberToJson(r.observability.condition_number)}}},
+            {"summary", summaryToJson(r.summary)},
+            {"stages", std::move(stages)},
+            {"residuals_mm", numbers(r.residuals_mm.data(), r.residuals_mm.size())},
+            {"rejected", r.rejected},
+            {"input_sha256", r.input_sha256}};
+  return j;
+}
+
+namespace {
+
+CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
+  c.checkFormat("aecal-result", kResultFormatVersion);
+  CalibrationResult r;
+
+  const detail::JsonCursor x = c.member("tool_T_image");
+  x.requireObject({"matrix", "quaternion_wxyz", "translation_mm"});
+  r.tool_T_image = x.member("matrix").rigidTransform();
+  if (const auto qc = x.optionalMember("quaternion_wxyz")) {
+    const Eigen::Vector4d wxyz = qc->vector<4>();
+    if (std::abs(wxyz.norm() - 1.0) > kConsistencyTolerance) {
+      qc->fail(fmt::format("the quaternion's norm is {:.9g}, expected 1 within {:g}", wxyz.norm(),
+                           kConsistencyTolerance));
+    }
+    const Eigen::Quaterniond q(wxyz(0), wxyz(1), wxyz(2), wxyz(3));
+    const double diff = (q.toRotationMatrix() - r.tool_T_image.linear()).cwiseAbs().maxCoeff();
+    if (diff > kConsistencyTolerance) {
+      qc->fail(fmt::format(
+          "the quaternion disagrees with the matrix (max entry difference {:.3g} > {:g}); the "
+          "matrix is authoritative: fix or delete the quaternion",
+          diff, kConsistencyTolerance));
+    }
+  }
+  if (const auto tc = x.optionalMember("translation_mm")) {
+    const double diff = (tc->vector<3>() - r.tool_T_image.translation()).cwiseAbs().maxCoeff();
+    if (diff > kConsistencyTolerance) {
+      tc->fail(fmt::format(
+          "translation_mm disagrees with the matrix's last column by {:.3g} mm; the matrix is "
+          "authoritative: fix or delete translation_mm",
+          diff));
+    }
+  }
+
+  r.P_base = c.member("P_base_mm").vector<3>();
+  if (const auto s = c.optionalMember("scale_xz")) {
+    r.scale = s->vector<2>();
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (!(r.scale(static_cast<Eigen::Index>(i)) > 0)) s->element(i).expected("a positive scale");
+    }
+  }
+  if (const auto s = c.optionalMember("scale_estimated")) r.scale_estimated = s->boolean();
+  if (const auto v = c.optionalMember("covariance_X")) r.covariance_X = covarianceFromJson<6>(*v);
+  if (const auto v = c.optionalMember("covariance_P_mm2"))
+    r.covariance_P = covarianceFromJson<3>(*v);
+  if (const auto v = c.optionalMember("corner_sigma_mm")) {
+    const Eigen::Vector4d s = v->vector<4>();
+    for (std::size_t i = 0; i < 4; ++i) {
+      if (s(static_cast<Eigen::Index>(i)) < 0) v->element(i).expected("a sigma >= 0");
+    }
+    r.corner_sigma_mm = s;
+  }
+  if (const auto o = c.optionalMember("observability")) {
+    o->requireObject({"observable", "verdict", "singular_values", "condition_number"});
+    r.observability.observable = o->member("observable").boolean();
+    if (const auto v = o->optionalMember("verdict")) r.observability.verdict = v->string();
+    if (const auto v = o->optionalMember("singular_values")) {
+      r.observability.singular_values = numberList(*v);
+    }
+    if (const auto v = o->optionalMember("condition_number")) {
+      r.observability.condition_number = v->numberOrNonFinite();
+    }
+  }
+  if (const auto s = c.optionalMember("summary")) r.summary = summaryFromJson(*s);
+  if (const auto s = c.optionalMember("stages")) {
+    const std::size_t n = s->arraySize();
+    for (std::size_t i = 0; i < n; ++i) r.stages.push_back(summaryFromJson(s->element(i)));
+  }
+  if (const auto v = c.optionalMember("residuals_mm")) {
+    const std::size_t n = v->arraySize();
+    for (std::size_t i = 0; i < n; ++i) {
+      const detail::JsonCursor e = v->element(i);
+      const double res = e.numberOrNonFinite();
+      if (res < 0) e.expected("a residual norm >= 0");
+      r.residuals_mm.push_back(res);
+    }
+  }
+  if (const auto v = c.optionalMember("rejected")) {
+    const std::size_t n = v->arraySize();
+    for (std::size_t i = 0; i < n; ++i) {
+      const detail::JsonCursor e = v->element(i);
+      const std::size_t idx = e.index();
+      if (!r.residuals_mm.empty() && idx >= r.residuals_mm.size()) {
+        e.fail(fmt::format("observation index {} is out of range: there are {} residuals", idx,
+                           r.residuals_mm.size()));
+      }
+      r.rejected.push_back(idx);
+    }
+  }
+  if (const auto v = c.optionalMember("input_sha256")) r.input_sha256 = v->string();
+  return r;
+}
+
+}  // namespace
+
+CalibrationResult resultFromJson(const json& j, const std::string& source_name) {
+  const detail::JsonSource source{source_name, {}};
+  return resultFromCursor(detail::JsonCursor(j, source));
+}
+
+void writeResult(const CalibrationResult& result, const std::filesystem::path& path,
+                 const json& extra) {
+  json j = resultToJson(result);
+  if (!extra.is_null()) {
+    if (!extra.is_object()) {
+      throw InvalidArgument(
+          fmt::format("writeResult: extra must be a JSON object, got {}", extra.type_name()));
+    }
+    for (const auto& item : extra.items()) {
+      if (j.contains(item.key())) {
+        throw InvalidArgument(fmt::format(
+            "writeResult: extra key \"{}\" would overwrite a result field; rename it", item.key()));
+      }
+      j[item.key()] = item.value();
+    }
+  }
+  detail::writeTextFile(path, j.dump(2) + "\n");
+}
+
+CalibrationResult readResult(const std::filesystem::path& path) {
+  const std::string text = detail::readTextFile(path, "result file");
+  const detail::JsonSource source{path.string(), text};
+  const json j = detail::parseJsonText(text, source.name);
+  return resultFromCursor(detail::JsonCursor(j, source));
+}
+
+}  // namespace aecal::io

@@ -1,0 +1,161 @@
+// Whole-file I/O, number formatting and the validation shared by both data-set formats.
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "aecal/core/error.hpp"
+#include "detail.hpp"
+
+namespace aecal::io::detail {
+
+std::string readTextFile(const std::filesystem::path& path, std::string_view what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw IoError(
+        fmt::format("cannot open {} '{}': {}", what, path.string(), std::strerror(errno)));
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw IoError(fmt::format("cannot read {} '{}'", what, path.string()));
+  return std::move(ss).str();
+}
+
+void writeTextFile(const std::filesystem::path& path, std::string_view text) {
+  std::filesystem::path tmp = path;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) {
+      throw IoError(fmt::format("cannot write '{}': {} (does the directory exist?)", tmp.string(),
+                                std::strerror(errno)));
+    }
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) throw IoError(fmt::format("cannot write '{}' (disk full?)", tmp.string()));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("cannot replace '{}': {}", path.string(), ec.message()));
+  }
+}
+
+std::pair<std::size_t, std::size_t> lineColumn(std::string_view text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+std::string formatDouble(double v) {
+  // fmt's default floating-point format is the shortest representation that round-trips
+  // (Dragonbox), locale-independent.
+  return fmt::format("{}", v);
+}
+
+std::string rotationProblem(const Eigen::Matrix3d& R) {
+  if (!R.allFinite()) return "the rotation has non-finite entries";
+  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (err > kOrthonormalTolerance) {
+    return fmt::format(
+        "the rotation is not orthonormal: max |R^T R - I| = {:.3g} > {:g}; write the rotation "
+        "with at least 9 significant digits (or re-orthonormalise it)",
+        err, kOrthonormalTolerance);
+  }
+  const double det = R.determinant();
+  if (det < 0) {
+    return fmt::format("the rotation is a reflection (det = {:.6g}); check the axis signs", det);
+  }
+  return {};
+}
+
+std::string tagProblem(const std::string& tag) {
+  if (tag.empty()) return "a tag may not be empty";
+  for (char ch : tag) {
+    if (ch == ',' || ch == ';' || ch == '"' || ch == '\n' || ch == '\r') {
+      return fmt::format(
+          "tag '{}' contains '{}'; tags may not contain ',', ';', '\"' or "
+          "line breaks",
+          tag,
+          ch == '\n'   ? "\\n"
+          : ch == '\r' ? "\\r"
+                       : std::string(1, ch));
+    }
+  }
+  if (tag.front() == ' ' || tag.back() == ' ') {
+    return fmt::format("tag '{}' starts or ends with a space", tag);
+  }
+  return {};
+}
+
+std::string unitName(PointUnit unit) { return unit == PointUnit::Pixel ? "px" : "mm"; }
+
+namespace {
+void requireFinite(double v, std::size_t i, const char* field) {
+  if (!std::isfinite(v)) {
+    throw InvalidArgument(
+        fmt::format("observation {}: {} = {} is not finite and cannot be written", i, field, v));
+  }
+}
+}  // namespace
+
+void validateForWrite(const Dataset& dataset) {
+  const auto& o = dataset.observations;
+  for (std::size_t i = 0; i < o.size(); ++i) {
+    const Observation& ob = o[i];
+    const Eigen::Matrix4d M = ob.base_T_tool.matrix();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) requireFinite(M(r, c), i, "base_T_tool");
+    }
+    if (M.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) {
+      throw InvalidArgument(
+          fmt::format("observation {}: base_T_tool's last row is not 0 0 0 1", i));
+    }
+    if (const std::string p = rotationProblem(ob.base_T_tool.linear()); !p.empty()) {
+      throw InvalidArgument(fmt::format("observation {}: base_T_tool: {}", i, p));
+    }
+    requireFinite(ob.p_image.x(), i, "p_image.x");
+    requireFinite(ob.p_image.z(), i, "p_image.z");
+    if (ob.p_image.y() != 0.0) {
+      throw InvalidArgument(fmt::format(
+          "observation {}: p_image.y = {} but the formats store p as (x, 0, z); an AE seen in "
+          "the image is on the image plane, y = 0",
+          i, ob.p_image.y()));
+    }
+    requireFinite(ob.time_s, i, "time_s");
+    if (ob.reading) {
+      requireFinite(ob.reading->dly_samples, i, "reading.dly_samples");
+      requireFinite(ob.reading->t_s, i, "reading.t_s");
+    }
+    for (const std::string& t : ob.tags) {
+      if (const std::string p = tagProblem(t); !p.empty()) {
+        throw InvalidArgument(fmt::format("observation {}: {}", i, p));
+      }
+    }
+    for (const TcSample& s : ob.tc_profile) requireFinite(s.y_mm, i, "tc_profile.y_mm");
+  }
+  const ProbeGeometry& g = dataset.probe;
+  for (double v : {g.aperture_mm, g.sampling_rate_hz, g.sos_m_per_s, g.depth_mm}) {
+    if (!std::isfinite(v)) throw InvalidArgument("probe geometry has a non-finite value");
+  }
+  if (dataset.truth) {
+    const GroundTruth& t = *dataset.truth;
+    if (!t.tool_T_image.matrix().allFinite() || !t.P_base.allFinite() ||
+        !std::isfinite(t.sos_true_m_per_s)) {
+      throw InvalidArgument("ground truth has a non-finite value");
+    }
+  }
+}
+
+}  // namespace aecal::io::detail
