@@ -144,12 +144,12 @@ LineFormat LineFormat::fromSpec(std::string_view spec, char separator) {
       throw InvalidArgument(fmt::format(
           "AE line format '{}': unknown column '{}'; use ntotal, dly, es, tc, or skip for a column "
           "to ignore, separated by '{}'",
-          spec, escaped(raw), separator));
+          escaped(spec), escaped(raw), escaped(std::string_view(&separator, 1))));
     }
   }
   std::string why;
   if (!format.isValid(&why)) {
-    throw InvalidArgument(fmt::format("AE line format '{}': {}", spec, why));
+    throw InvalidArgument(fmt::format("AE line format '{}': {}", escaped(spec), why));
   }
   return format;
 }
@@ -161,6 +161,18 @@ std::string LineFormat::spec() const {
     out += toString(fields[i]);
   }
   return out;
+}
+
+std::string LineFormat::describe() const {
+  std::string out;
+  for (const char c : spec()) {
+    if (c == '\t') {
+      out += "\\t";
+    } else {
+      out += c;
+    }
+  }
+  return escaped(out);
 }
 
 bool LineFormat::isValid(std::string* why) const {
@@ -209,7 +221,7 @@ LineResult parseLine(std::string_view line, const LineFormat& format) {
   const std::vector<std::string_view> tokens = split(line, format.separator);
   if (tokens.size() != format.fields.size()) {
     return fault(LineFault::FieldCount, fmt::format("{} columns, expected {} ({})", tokens.size(),
-                                                    format.fields.size(), format.spec()));
+                                                    format.fields.size(), format.describe()));
   }
   AeReading reading;
   const FieldLimits& lim = format.limits;
@@ -299,7 +311,7 @@ ParserStats ParserStats::since(const ParserStats& earlier) const {
 LineParser::LineParser(LineFormat format) : format_(std::move(format)) {
   std::string why;
   if (!format_.isValid(&why)) {
-    throw InvalidArgument(fmt::format("AE line format '{}': {}", format_.spec(), why));
+    throw InvalidArgument(fmt::format("AE line format '{}': {}", format_.describe(), why));
   }
   line_.reserve(format_.max_line_bytes);
 }

@@ -252,7 +252,7 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
       why += fmt::format(
           "; last rejected: {}; check the baud rate ({}) and the line format '{}' "
           "(docs/hardware.md, AE board)",
-          parser_.lastRejection(), options_.baud, options_.format.spec());
+          parser_.lastRejection(), options_.baud, options_.format.describe());
     } else if (stale == 0) {
       why = fmt::format(
           "{} bytes but no complete line{}; check that the board ends lines with "
@@ -261,7 +261,7 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
           parser_.partialBytes() > 0
               ? fmt::format(" ({} bytes waiting for a line end)", parser_.partialBytes())
               : std::string(),
-          options_.format.spec());
+          options_.format.describe());
     }
   }
   throw TimeoutError(fmt::format("AE board sent no valid line for {:.1f} s on {} ({})",

@@ -66,6 +66,8 @@ struct LineFormat {
   static LineFormat fromSpec(std::string_view spec, char separator = ',');
   /// The spec of this format, e.g. "ntotal,dly,es,tc" (inverse of fromSpec).
   std::string spec() const;
+  /// spec() for messages: printable, a tab separator shown as "\t".
+  std::string describe() const;
   /// True if usable; otherwise false and, if `why` is given, the reason.
   bool isValid(std::string* why = nullptr) const;
 };
