@@ -1,0 +1,7 @@
+# aecal::io tests: exact round trips, every parse error's location, SHA-256 test vectors.
+file(GLOB io_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(io_tests)
+  aecal_test(NAME io_tests SOURCES ${io_tests} LIBS aecal::io nlohmann_json::nlohmann_json)
+  # Same GCC 12 false -Wrestrict as in libaecal/io (ParseError's message formatting, inlined).
+  target_compile_options(io_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+endif()
