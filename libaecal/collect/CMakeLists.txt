@@ -1,0 +1,17 @@
+# aecal::collect: the automatic collection engine (mid-plane search strategies, planner, safety,
+# journal/resume, online re-estimation). Knows devices only through core/devices.hpp.
+aecal_module(NAME collect
+  SOURCES src/search.cpp src/journal.cpp src/safety.cpp src/planner.cpp src/engine.cpp
+  PUBLIC_DEPS aecal::core nlohmann_json::nlohmann_json
+  PRIVATE_DEPS fmt::fmt)
+# The online estimate uses the Ceres refinement (covariance, predicted corner sigma) when that
+# module is part of the build; otherwise the closed form alone.
+if(TARGET aecal::ceres)
+  target_link_libraries(aecal_collect PRIVATE aecal::ceres)
+  target_compile_definitions(aecal_collect PRIVATE AECAL_COLLECT_HAVE_CERES=1)
+endif()
+# GCC 12 reports a false -Wrestrict inside std::string concatenation inlined from
+# aecal::ParseError (GCC bug 105329); the code is correct, so silence it for this file only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  set_source_files_properties(src/journal.cpp PROPERTIES COMPILE_OPTIONS "-Wno-restrict")
+endif()

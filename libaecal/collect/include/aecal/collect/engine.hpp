@@ -1,0 +1,171 @@
+#pragma once
+/// \file
+/// The automatic collection engine (paper, "Robot motion's definition"; ARCHITECTURE.md "Data
+/// flow"): teach -> initial X -> mid-plane search at O -> for every protocol target: plan
+/// (Eq. 5/6, current X) -> safe approach -> adjust gap -> mid-plane search -> record to the
+/// journal -> online estimate -> re-plan. It knows devices only through core/devices.hpp and
+/// is synchronous on a Clock, so it runs at bench speed on hardware and in milliseconds on the
+/// simulator.
+///
+/// Every fault ends run() with a Status saying what happened and what to do; the journal stays
+/// valid, and a new Collector built from readJournal() (or run() called again on this one)
+/// continues without repeating or losing an observation.
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "aecal/collect/journal.hpp"
+#include "aecal/collect/planner.hpp"
+#include "aecal/collect/safety.hpp"
+#include "aecal/collect/search.hpp"
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/devices.hpp"
+#include "aecal/core/protocol.hpp"
+#include "aecal/core/result.hpp"
+
+namespace aecal::collect {
+
+/// How a run ended.
+enum class Status {
+  Completed,       ///< every target recorded
+  NotFound,        ///< the AE was not found within the search limit
+  ProtectiveStop,  ///< the controller stopped the arm (or e-stop)
+  ConnectionLost,  ///< the robot controller stopped answering
+  RobotTimeout,    ///< a move did not finish in time
+  AeSilent,        ///< the AE board sent nothing valid (unplugged, timeouts, garbage)
+  MoveRefused,     ///< a planned move broke the workspace or speed limits; nothing was sent
+  Interrupted,     ///< the caller's stop flag (Ctrl-C): robot stopped, journal closed
+};
+
+/// "completed", "not found", ...
+const char* toString(Status s);
+
+/// What the engine is doing (for the progress line).
+enum class Phase { Moving, Searching, Recording, Estimating };
+const char* toString(Phase p);
+
+/// Progress of a run, sent after every step worth showing.
+struct Progress {
+  std::size_t k = 0;         ///< observation being collected, 1-based (0: origin alignment)
+  std::size_t n = 0;         ///< observations in the protocol
+  std::size_t recorded = 0;  ///< observations recorded so far
+  Phase phase = Phase::Moving;
+  double tc = 0;                          ///< last TC read [counts]
+  double elapsed_s = 0;                   ///< Clock time since run() started [s]
+  std::optional<double> eta_s;            ///< estimated remaining Clock time [s]
+  std::optional<double> corner_sigma_mm;  ///< largest predicted corner 1-sigma [mm]
+  std::string label;                      ///< current target's label
+};
+using ProgressFn = std::function<void(const Progress&)>;
+
+/// Options of a collection. Lengths [mm], times [s] unless named.
+struct CollectOptions {
+  /// "fast" (default) or "paper". Also selects the workflow details below through
+  /// applyStrategyPreset(): the paper's fixed 5 mm adjust gap and raise-before-every-move, or
+  /// the fast workflow's learned gap and in-plane moves without the raise.
+  std::string strategy = "fast";
+  SearchOptions search;
+  /// Paper adjust gap: before each search the image is moved by (0, -gap, 0) [mm].
+  double adjust_gap_mm = 5.0;
+  /// Learn the gap from the misses of the previous searches: gap = clamp(margin + factor *
+  /// largest recent |miss|, min, adjust_gap_mm). Off for "paper".
+  bool adaptive_gap = true;
+  double adaptive_gap_min_mm = 1.5;
+  double adaptive_gap_factor = 3.0;
+  double adaptive_gap_margin_mm = 1.0;
+  /// Safe approach: raise by this much above the search start, then descend linearly [mm].
+  double clearance_mm = 20.0;
+  /// Skip the raise when the move does not change the probe's orientation (an in-plane
+  /// translation keeps the AE in front of the probe face along the whole straight path).
+  bool raise_only_when_rotating = true;
+  MoveLimits move;      ///< limits sent with every move
+  SafetyLimits safety;  ///< checked before every move
+  /// Online estimate from this many observations on; re-plans with it when usable.
+  std::size_t online_min_observations = 6;
+  bool online_estimate = true;
+  /// AE frames read for the recorded reading when the search did not end with reads at the
+  /// final pose; the median-DLY frame is recorded (a real reading, not an average).
+  int record_reads = 1;
+  /// A valid reading (ES in [1, ntotal], DLY >= 0) must arrive within this many attempts.
+  int max_invalid_readings = 20;
+  std::chrono::milliseconds move_timeout{60000};
+  std::chrono::milliseconds read_timeout{2000};
+  ProbeGeometry probe;  ///< for localisation (Eq. 1-2) and the image corners
+
+  /// Set the workflow details to the strategy's preset ("paper": adjust_gap 5 mm fixed, raise
+  /// before every move, one TC read per step; "fast": the defaults above). Throws
+  /// InvalidArgument for another name.
+  void applyStrategyPreset();
+};
+
+/// The result of run().
+struct CollectReport {
+  Status status = Status::Completed;
+  std::string message;     ///< what happened, with the device and the numbers
+  std::string what_to_do;  ///< the user's next step
+  std::size_t recorded = 0;
+  std::size_t total = 0;
+  std::optional<CalibrationResult> estimate;  ///< latest online estimate, if any
+};
+
+/// Initial X from the taught poses (MATH.md): image x along Px - O, y along Py - O made
+/// orthogonal, z = x × y; R_X = R_O^T [x y z]; translation = the measured offset. Warnings
+/// name what looks wrong (left-handed teach, z pointing up, Px/Py too close or parallel).
+struct TeachEstimate {
+  Eigen::Isometry3d tool_T_image = Eigen::Isometry3d::Identity();
+  bool z_points_down = true;
+  std::vector<std::string> warnings;
+};
+/// Throws InvalidArgument if Px - O or Py - O is shorter than 1 mm or they are parallel.
+TeachEstimate estimateFromTeach(const Teach& teach);
+
+/// The engine. Not copyable; one per run (or per resumed run).
+class Collector {
+ public:
+  /// A new run: `journal` was just created with the same protocol, teach and probe.
+  Collector(Robot& robot, AeSensor& ae, Clock& clock, Protocol protocol, Teach teach,
+            CollectOptions options, JournalWriter& journal);
+  /// A resumed run: continues after what `contents` (read from the journal) holds.
+  Collector(Robot& robot, AeSensor& ae, Clock& clock, const JournalContents& contents,
+            CollectOptions options, JournalWriter& journal);
+  ~Collector();
+  Collector(const Collector&) = delete;
+  Collector& operator=(const Collector&) = delete;
+
+  /// Runs until every target is recorded or something needs the user. Polls `stop_flag`
+  /// (e.g. set by a SIGINT handler) between steps: then stops the robot, journals the pause
+  /// and returns Interrupted. May be called again after a pause to continue.
+  CollectReport run(const std::atomic<bool>* stop_flag = nullptr, const ProgressFn& progress = {});
+
+  /// Observations recorded so far (resumed ones first), in journal order.
+  std::vector<Observation> observations() const;
+  /// Per-observation costs, same order as observations().
+  std::vector<SearchCost> costs() const;
+  /// The X the planner uses now (taught estimate until the online estimate takes over).
+  Eigen::Isometry3d planningToolTImage() const;
+  /// The taught estimate and its warnings.
+  const TeachEstimate& teachEstimate() const;
+  /// The latest online estimate, if any.
+  std::optional<CalibrationResult> onlineEstimate() const;
+  /// The robot as guarded by the safety limits (moves refused so far, ...).
+  const GuardedRobot& guardedRobot() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Online / final estimate from observations: closed form, then (when aecal::ceres is built)
+/// the Ceres refinement with covariance and predicted corner sigmas. std::nullopt when the
+/// data cannot determine X yet.
+std::optional<CalibrationResult> estimateCalibration(const std::vector<Observation>& observations,
+                                                     const ProbeGeometry& probe);
+
+}  // namespace aecal::collect

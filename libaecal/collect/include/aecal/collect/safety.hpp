@@ -1,0 +1,66 @@
+#pragma once
+/// \file
+/// Safety checks made BEFORE a move is sent (paper, safety considerations; issue "Safety and
+/// faults"): the tooltip must stay inside a user workspace box and the move must respect the
+/// configured speed and acceleration ceilings. The box is convex and the robot moves linearly
+/// (moveL), so a move whose end point is inside keeps its whole path inside when it starts
+/// inside. GuardedRobot wraps any Robot so that no unchecked command can reach the arm.
+
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "aecal/core/devices.hpp"
+#include "aecal/core/error.hpp"
+
+namespace aecal::collect {
+
+/// A planned move was refused before it was sent; nothing moved.
+class MoveRefused : public Error {
+ public:
+  using Error::Error;
+};
+
+/// What the engine may command. Defaults: a UR5-sized box and twice the default move limits.
+struct SafetyLimits {
+  Eigen::Vector3d box_min_base = Eigen::Vector3d(-850.0, -850.0, -100.0);  ///< tooltip [mm]
+  Eigen::Vector3d box_max_base = Eigen::Vector3d(850.0, 850.0, 850.0);     ///< tooltip [mm]
+  double max_speed_mm_per_s = 100.0;            ///< linear tool speed ceiling [mm/s]
+  double max_accel_mm_per_s2 = 1000.0;          ///< linear tool acceleration ceiling [mm/s^2]
+  double max_angular_speed_rad_per_s = 1.0472;  ///< rotational ceiling [rad/s] (60 deg/s)
+  /// Largest single move: translation [mm] and rotation [rad]; a plan that asks for more is a
+  /// bug or a bad X estimate, not a calibration move.
+  double max_move_mm = 300.0;
+  double max_move_rad = 1.75;  ///< about 100 deg
+
+  /// Throws InvalidArgument naming the field if the box is empty or a ceiling is not > 0.
+  void validate() const;
+};
+
+/// Throws MoveRefused, with a message naming the pose, the limit and what to do, if moving
+/// from `base_T_tool_from` to `base_T_tool_to` with `limits` breaks `safety`.
+void checkMove(const Eigen::Isometry3d& base_T_tool_from, const Eigen::Isometry3d& base_T_tool_to,
+               const MoveLimits& limits, const SafetyLimits& safety);
+
+/// A Robot that checks every moveTo with checkMove (from the last commanded pose, or the
+/// reported one before the first move) before forwarding it. Other calls pass through.
+class GuardedRobot final : public Robot {
+ public:
+  GuardedRobot(Robot& robot, SafetyLimits safety);
+  Eigen::Isometry3d pose() override { return robot_.pose(); }
+  void moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
+              std::chrono::milliseconds timeout) override;
+  void stop() noexcept override { robot_.stop(); }
+  RobotState state() override { return robot_.state(); }
+  std::string name() const override { return robot_.name(); }
+  const SafetyLimits& safety() const { return safety_; }
+  /// Moves refused so far.
+  int refusals() const { return refusals_; }
+
+ private:
+  Robot& robot_;
+  SafetyLimits safety_;
+  int refusals_ = 0;
+};
+
+}  // namespace aecal::collect

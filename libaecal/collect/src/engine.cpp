@@ -1,0 +1,500 @@
+#include "aecal/collect/engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include <fmt/format.h>
+
+#include "aecal/core/closed_form.hpp"
+#include "aecal/core/error.hpp"
+#include "core_shim.hpp"
+#if AECAL_COLLECT_HAVE_CERES
+#include "aecal/ceres/refine.hpp"
+#endif
+
+namespace aecal::collect {
+
+const char* toString(Status s) {
+  switch (s) {
+    case Status::Completed:
+      return "completed";
+    case Status::NotFound:
+      return "AE not found";
+    case Status::ProtectiveStop:
+      return "protective stop";
+    case Status::ConnectionLost:
+      return "robot connection lost";
+    case Status::RobotTimeout:
+      return "robot timeout";
+    case Status::AeSilent:
+      return "AE silent";
+    case Status::MoveRefused:
+      return "move refused";
+    case Status::Interrupted:
+      return "interrupted";
+  }
+  return "unknown";
+}
+
+const char* toString(Phase p) {
+  switch (p) {
+    case Phase::Moving:
+      return "moving";
+    case Phase::Searching:
+      return "searching";
+    case Phase::Recording:
+      return "recording";
+    case Phase::Estimating:
+      return "estimating";
+  }
+  return "unknown";
+}
+
+void CollectOptions::applyStrategyPreset() {
+  if (strategy == "paper") {
+    adjust_gap_mm = 5.0;
+    adaptive_gap = false;
+    raise_only_when_rotating = false;
+    search.paper_reads_per_sample = 1;
+  } else if (strategy == "fast") {
+    adaptive_gap = true;
+    raise_only_when_rotating = true;
+  } else {
+    throw InvalidArgument(
+        fmt::format("unknown collection strategy '{}': use 'paper' or 'fast'", strategy));
+  }
+}
+
+TeachEstimate estimateFromTeach(const Teach& teach) {
+  const TaughtFrame f =
+      initialEstimateFromTaught(teach.base_T_tool_O, teach.base_t_Px, teach.base_t_Py,
+                                teach.tool_t_image_offset, teach.base_up);
+  TeachEstimate e;
+  e.tool_T_image = f.tool_T_image;
+  e.z_points_down = f.z_points_down;
+  e.warnings = f.warnings;
+  return e;
+}
+
+std::optional<CalibrationResult> estimateCalibration(const std::vector<Observation>& observations,
+                                                     const ProbeGeometry& probe) {
+  if (observations.size() < 3) return std::nullopt;
+  CalibrationResult cf = solveClosedForm(observations);
+  if (!cf.observability.observable || !cf.summary.converged) return std::nullopt;
+#if AECAL_COLLECT_HAVE_CERES
+  RefineOptions ro;
+  ro.probe = probe;
+  CalibrationResult refined = refine(observations, cf, ro);
+  if (refined.summary.converged) return refined;
+#else
+  (void)probe;
+#endif
+  return cf;
+}
+
+namespace {
+
+/// Why run() stops: carried from deep inside a move or a read up to run().
+struct Pause {
+  Status status;
+  std::string message;
+  std::string what_to_do;
+};
+
+double maxOf(const Eigen::Vector4d& v) { return v.maxCoeff(); }
+
+}  // namespace
+
+struct Collector::Impl {
+  Impl(Robot& r, AeSensor& a, Clock& c, Protocol p, Teach t, CollectOptions o, JournalWriter& j)
+      : robot(r, o.safety),
+        ae(a),
+        clock(c),
+        protocol(std::move(p)),
+        teach(std::move(t)),
+        opt(std::move(o)),
+        journal(j) {
+    search = makeSearch(opt.strategy);
+    teach_estimate = estimateFromTeach(teach);
+    frame.tool_T_image = teach_estimate.tool_T_image;
+  }
+
+  GuardedRobot robot;
+  AeSensor& ae;
+  Clock& clock;
+  Protocol protocol;
+  Teach teach;
+  CollectOptions opt;
+  JournalWriter& journal;
+  TeachEstimate teach_estimate;
+  std::unique_ptr<MidPlaneSearch> search;
+  PlanningFrame frame;
+  bool have_origin = false;
+  std::vector<JournalObservation> recorded;
+  std::optional<CalibrationResult> estimate;
+  std::deque<double> misses_mm;  ///< recent |found - expected| along the search axis
+
+  // Per run() call.
+  const std::atomic<bool>* stop_flag = nullptr;
+  const ProgressFn* progress_fn = nullptr;
+  double run_start_s = 0;
+  std::size_t recorded_at_run_start = 0;
+  Progress progress;
+
+  // ---- progress --------------------------------------------------------------------------
+  void report(Phase phase, std::optional<double> tc = std::nullopt) {
+    if (!progress_fn || !*progress_fn) return;
+    progress.phase = phase;
+    if (tc) progress.tc = *tc;
+    progress.n = protocol.targets.size();
+    progress.recorded = recorded.size();
+    progress.elapsed_s = clock.nowS() - run_start_s;
+    const std::size_t done_here = recorded.size() - recorded_at_run_start;
+    if (done_here > 0) {
+      const double per = progress.elapsed_s / static_cast<double>(done_here);
+      progress.eta_s = per * static_cast<double>(protocol.targets.size() - recorded.size());
+    }
+    if (estimate && estimate->corner_sigma_mm)
+      progress.corner_sigma_mm = maxOf(*estimate->corner_sigma_mm);
+    (*progress_fn)(progress);
+  }
+
+  // ---- devices, with every fault turned into a Pause --------------------------------------
+  void checkStop() {
+    if (stop_flag && stop_flag->load()) {
+      robot.stop();
+      throw Pause{Status::Interrupted, "interrupted by the user (Ctrl-C); the robot was stopped",
+                  "continue with --resume"};
+    }
+  }
+
+  [[noreturn]] void robotFault(const std::exception& e, bool during_move) {
+    RobotState state = RobotState::Disconnected;
+    try {
+      state = robot.state();
+    } catch (...) {
+    }
+    const std::string what = fmt::format("{}: {}", robot.name(), e.what());
+    if (dynamic_cast<const MoveRefused*>(&e))
+      throw Pause{Status::MoveRefused, e.what(),
+                  "fix the plan (taught poses, protocol or --workspace), then resume"};
+    if (state == RobotState::ProtectiveStop || state == RobotState::EmergencyStop ||
+        dynamic_cast<const RobotStopError*>(&e))
+      throw Pause{Status::ProtectiveStop, what,
+                  "make sure nothing is in the way, unlock the protective stop on the teach "
+                  "pendant (or release the e-stop), then resume"};
+    if (dynamic_cast<const TimeoutError*>(&e) && during_move)
+      throw Pause{Status::RobotTimeout, what,
+                  "check the controller (speed slider, program state), then resume"};
+    throw Pause{Status::ConnectionLost, what,
+                "check the robot's network cable and that the controller is in remote control, "
+                "then resume"};
+  }
+
+  void ensureReady() {
+    RobotState s;
+    try {
+      s = robot.state();
+    } catch (const Error& e) {
+      robotFault(e, false);
+    }
+    if (s == RobotState::ProtectiveStop || s == RobotState::EmergencyStop)
+      throw Pause{Status::ProtectiveStop,
+                  fmt::format("{} is in {}", robot.name(), aecal::toString(s)),
+                  "make sure nothing is in the way, unlock the protective stop on the teach "
+                  "pendant (or release the e-stop), then resume"};
+    if (s == RobotState::Disconnected)
+      throw Pause{Status::ConnectionLost, fmt::format("{} is disconnected", robot.name()),
+                  "check the robot's network cable and that the controller is in remote "
+                  "control, then resume"};
+  }
+
+  void move(const Eigen::Isometry3d& base_T_tool) {
+    checkStop();
+    ensureReady();
+    try {
+      robot.moveTo(base_T_tool, opt.move, opt.move_timeout);
+    } catch (const Error& e) {
+      robot.stop();
+      robotFault(e, true);
+    }
+  }
+
+  Eigen::Isometry3d pose() {
+    try {
+      return robot.pose();
+    } catch (const Error& e) {
+      robotFault(e, false);
+    }
+  }
+
+  /// The next valid AE frame (ES in [1, ntotal], DLY >= 0, TC >= 0).
+  AeReading readValid() {
+    for (int attempt = 0; attempt < opt.max_invalid_readings; ++attempt) {
+      checkStop();
+      AeReading r;
+      try {
+        r = ae.read(opt.read_timeout);
+      } catch (const Error& e) {
+        throw Pause{Status::AeSilent, fmt::format("{}: {}", ae.name(), e.what()),
+                    "check the AE board's power, its USB/serial cable and the US machine's "
+                    "trigger out, then resume"};
+      }
+      if (r.ntotal > 0 && r.es >= 1 && r.es <= r.ntotal && r.dly_samples >= 0 && r.tc >= 0 &&
+          std::isfinite(r.dly_samples))
+        return r;
+    }
+    throw Pause{Status::AeSilent,
+                fmt::format("{} sent {} malformed readings in a row (ES outside [1, ntotal], "
+                            "negative DLY or TC)",
+                            ae.name(), opt.max_invalid_readings),
+                "check the AE board's serial settings (baud rate) and cable, then resume"};
+  }
+
+  // ---- motion ----------------------------------------------------------------------------
+  /// Safe approach (paper): the goal raised by the clearance, then straight down.
+  void approach(const Eigen::Isometry3d& goal) {
+    const Eigen::Isometry3d now = pose();
+    const double angle = Eigen::AngleAxisd(now.linear().transpose() * goal.linear()).angle();
+    const double dist = (now.translation() - goal.translation()).norm();
+    if (angle < 1e-4 && dist < 1e-3) return;  // already there
+    const bool rotating = angle > 0.5 * M_PI / 180.0;
+    progress.phase = Phase::Moving;
+    report(Phase::Moving);
+    if (!opt.raise_only_when_rotating || rotating)
+      move(raisedWaypoint(goal, opt.clearance_mm, teach.base_up));
+    move(goal);
+  }
+
+  /// The search axis of the engine: Eq. 5 along image y from the start pose.
+  class Axis final : public SearchAxis {
+   public:
+    Axis(Impl& impl, const Eigen::Isometry3d& start_cmd, double gap_mm, double depth_mm)
+        : impl_(impl), start_cmd_(start_cmd) {
+      X_ = impl.frame.tool_T_image;
+      start_rep_ = impl.pose();
+      q_image_ = Eigen::Vector3d(0.0, gap_mm, depth_mm);
+    }
+    double moveTo(double s_mm) override {
+      impl_.move(translateImage(start_cmd_, X_, Eigen::Vector3d(0.0, s_mm, 0.0)));
+      readings_.clear();
+      // Where the AE (assumed at q in the start image) now is: the measured progress along y.
+      const Eigen::Isometry3d now = impl_.pose();
+      const Eigen::Vector3d p = (now * X_).inverse() * (start_rep_ * X_ * q_image_);
+      return q_image_.y() - p.y();
+    }
+    double readTc(int reads) override {
+      readings_.clear();
+      double sum = 0;
+      for (int k = 0; k < reads; ++k) {
+        readings_.push_back(impl_.readValid());
+        sum += readings_.back().tc;
+      }
+      const double tc = sum / reads;
+      impl_.report(Phase::Searching, tc);
+      return tc;
+    }
+    /// Readings taken at the current position since the last move.
+    const std::vector<AeReading>& readingsHere() const { return readings_; }
+
+   private:
+    Impl& impl_;
+    Eigen::Isometry3d start_cmd_, start_rep_, X_;
+    Eigen::Vector3d q_image_;
+    std::vector<AeReading> readings_;
+  };
+
+  /// Search from where the probe is; on success the probe is on the mid-plane.
+  struct SearchResult {
+    SearchOutcome outcome;
+    AeReading reading;
+  };
+  SearchResult searchHere(const Eigen::Isometry3d& start_cmd, double gap_mm, double depth_mm,
+                          const std::string& where) {
+    Axis axis(*this, start_cmd, gap_mm, depth_mm);
+    report(Phase::Searching);
+    SearchOutcome out = search->search(axis, opt.search);
+    if (!out.found)
+      throw Pause{Status::NotFound, fmt::format("{}: {}", where, out.message),
+                  "adjust the AE sensitivity or the probe, then resume (the search starts "
+                  "again from the planned pose)"};
+    report(Phase::Recording, out.tc_best);
+    std::vector<AeReading> frames = axis.readingsHere();
+    for (int k = static_cast<int>(frames.size()); k < std::max(1, opt.record_reads); ++k)
+      frames.push_back(readValid());
+    // A real frame, the one with the median DLY among those on the mid-plane.
+    std::vector<AeReading> lit;
+    for (const auto& f : frames)
+      if (f.tc > 0) lit.push_back(f);
+    if (lit.empty()) lit = frames;
+    std::sort(lit.begin(), lit.end(),
+              [](const AeReading& a, const AeReading& b) { return a.dly_samples < b.dly_samples; });
+    return {std::move(out), lit[lit.size() / 2]};
+  }
+
+  JournalObservation makeObservation(int target, const SearchResult& sr, const std::string& label,
+                                     double approach_s, double search_s) {
+    JournalObservation jo;
+    jo.target = target;
+    Observation& ob = jo.observation;
+    ob.base_T_tool = pose();
+    ob.reading = sr.reading;
+    try {
+      ob.p_image = localise(sr.reading, opt.probe);
+    } catch (const InvalidArgument& e) {
+      throw Pause{Status::AeSilent, fmt::format("{}: unusable reading: {}", ae.name(), e.what()),
+                  "check the probe settings (element count, sampling rate), then resume"};
+    }
+    ob.time_s = clock.nowS();
+    ob.tags = {label.empty() ? fmt::format("target{}", target) : label};
+    for (const auto& s : sr.outcome.samples)
+      ob.tc_profile.push_back(TcSample{s.s_mm, static_cast<int>(std::lround(s.tc))});
+    jo.cost.strategy = search->name();
+    jo.cost.moves = sr.outcome.moves;
+    jo.cost.reads = sr.outcome.reads;
+    jo.cost.duration_s = search_s;
+    jo.cost.approach_s = approach_s;
+    jo.cost.fitted_sigma_mm = sr.outcome.fitted_sigma_mm;
+    return jo;
+  }
+
+  double currentGap() const {
+    if (!opt.adaptive_gap || misses_mm.empty()) return opt.adjust_gap_mm;
+    const double worst = *std::max_element(misses_mm.begin(), misses_mm.end());
+    return std::clamp(opt.adaptive_gap_margin_mm + opt.adaptive_gap_factor * worst,
+                      opt.adaptive_gap_min_mm, opt.adjust_gap_mm);
+  }
+
+  void setOriginFrame(const JournalObservation& origin) {
+    frame.base_T_tool_origin = origin.observation.base_T_tool;
+    frame.P_base = frame.base_T_tool_origin * (frame.tool_T_image * origin.observation.p_image);
+    have_origin = true;
+  }
+
+  void alignOrigin() {
+    const double t0 = clock.nowS();
+    progress.k = 0;
+    progress.label = "origin";
+    approach(teach.base_T_tool_O);
+    const double t1 = clock.nowS();
+    // The user taught O with the AE ahead along +y at an unknown distance: no gap, and the
+    // expected depth is unknown (20 mm is the middle of the image).
+    const SearchResult sr = searchHere(teach.base_T_tool_O, 0.0, 20.0, "origin search at O");
+    JournalObservation jo = makeObservation(-1, sr, "origin", t1 - t0, clock.nowS() - t1);
+    journal.writeOrigin(jo);
+    setOriginFrame(jo);
+  }
+
+  void collectTarget(std::size_t k) {
+    const ProtocolTarget& target = protocol.targets[k];
+    progress.k = k + 1;
+    progress.label = target.label;
+    const double t0 = clock.nowS();
+    const double gap = currentGap();
+    const Eigen::Isometry3d goal = planTargetPose(frame, target);
+    const Eigen::Isometry3d start = searchStartPose(goal, frame.tool_T_image, gap);
+    approach(start);
+    const double t1 = clock.nowS();
+    const SearchResult sr = searchHere(
+        start, gap, target.ae_xz_mm.y(),
+        fmt::format("target {} of {} ({})", k + 1, protocol.targets.size(), target.label));
+    JournalObservation jo =
+        makeObservation(static_cast<int>(k), sr, target.label, t1 - t0, clock.nowS() - t1);
+    journal.writeObservation(jo);
+    recorded.push_back(std::move(jo));
+    misses_mm.push_back(std::abs(sr.outcome.s_best_mm - gap));
+    if (misses_mm.size() > 3) misses_mm.pop_front();
+    report(Phase::Recording, sr.outcome.tc_best);
+    updateEstimate();
+  }
+
+  void updateEstimate() {
+    if (!opt.online_estimate || recorded.size() < opt.online_min_observations) return;
+    report(Phase::Estimating);
+    std::vector<Observation> obs;
+    for (const auto& r : recorded) obs.push_back(r.observation);
+    std::optional<CalibrationResult> e = estimateCalibration(obs, opt.probe);
+    if (!e) return;
+    // Trust it for planning only if it explains the data (a few mm at worst).
+    const double worst = e->residuals_mm.empty()
+                             ? 0.0
+                             : *std::max_element(e->residuals_mm.begin(), e->residuals_mm.end());
+    if (!(worst < 3.0)) return;
+    estimate = std::move(e);
+    frame.tool_T_image = estimate->tool_T_image;
+    frame.P_base = estimate->P_base;
+    journal.writeEstimate(recorded.size(), estimate->tool_T_image, estimate->corner_sigma_mm,
+                          clock.nowS());
+  }
+};
+
+Collector::Collector(Robot& robot, AeSensor& ae, Clock& clock, Protocol protocol, Teach teach,
+                     CollectOptions options, JournalWriter& journal)
+    : impl_(std::make_unique<Impl>(robot, ae, clock, std::move(protocol), std::move(teach),
+                                   std::move(options), journal)) {}
+
+Collector::Collector(Robot& robot, AeSensor& ae, Clock& clock, const JournalContents& contents,
+                     CollectOptions options, JournalWriter& journal)
+    : impl_(std::make_unique<Impl>(robot, ae, clock, contents.protocol, contents.teach,
+                                   std::move(options), journal)) {
+  Impl& s = *impl_;
+  s.recorded = contents.observations;
+  if (contents.origin) s.setOriginFrame(*contents.origin);
+  s.updateEstimate();
+}
+
+Collector::~Collector() = default;
+
+CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressFn& progress) {
+  Impl& s = *impl_;
+  s.stop_flag = stop_flag;
+  s.progress_fn = &progress;
+  s.run_start_s = s.clock.nowS();
+  s.recorded_at_run_start = s.recorded.size();
+  CollectReport rep;
+  rep.total = s.protocol.targets.size();
+  try {
+    if (!s.have_origin) s.alignOrigin();
+    for (std::size_t k = 0; k < s.protocol.targets.size(); ++k) {
+      bool done = false;
+      for (const auto& r : s.recorded)
+        if (r.target == static_cast<int>(k)) done = true;
+      if (!done) s.collectTarget(k);
+    }
+    s.journal.writeEnd(s.clock.nowS());
+    rep.status = Status::Completed;
+    rep.message = fmt::format("recorded {} of {} observations", s.recorded.size(), rep.total);
+  } catch (const Pause& p) {
+    s.robot.stop();
+    rep.status = p.status;
+    rep.message = p.message;
+    rep.what_to_do = p.what_to_do;
+    s.journal.writePause(toString(p.status), p.message, s.clock.nowS());
+    if (p.status == Status::Interrupted) s.journal.close();
+  }
+  rep.recorded = s.recorded.size();
+  rep.estimate = s.estimate;
+  s.progress_fn = nullptr;
+  s.stop_flag = nullptr;
+  return rep;
+}
+
+std::vector<Observation> Collector::observations() const {
+  std::vector<Observation> v;
+  for (const auto& r : impl_->recorded) v.push_back(r.observation);
+  return v;
+}
+
+std::vector<SearchCost> Collector::costs() const {
+  std::vector<SearchCost> v;
+  for (const auto& r : impl_->recorded) v.push_back(r.cost);
+  return v;
+}
+
+Eigen::Isometry3d Collector::planningToolTImage() const { return impl_->frame.tool_T_image; }
+const TeachEstimate& Collector::teachEstimate() const { return impl_->teach_estimate; }
+std::optional<CalibrationResult> Collector::onlineEstimate() const { return impl_->estimate; }
+const GuardedRobot& Collector::guardedRobot() const { return impl_->robot; }
+
+}  // namespace aecal::collect

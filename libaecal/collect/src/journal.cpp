@@ -1,0 +1,383 @@
+#include "aecal/collect/journal.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "aecal/core/error.hpp"
+
+namespace aecal::collect {
+namespace {
+
+using nlohmann::json;
+
+json vecToJson(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> vecFromJson(const json& j, const std::string& what) {
+  if (!j.is_array() || j.size() != static_cast<std::size_t>(N))
+    throw InvalidArgument(fmt::format("{}: expected an array of {} numbers", what, N));
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) {
+    if (!j[static_cast<std::size_t>(i)].is_number())
+      throw InvalidArgument(fmt::format("{}[{}]: expected a number", what, i));
+    v[i] = j[static_cast<std::size_t>(i)].get<double>();
+  }
+  return v;
+}
+
+json readingToJson(const AeReading& r) {
+  return {{"ntotal", r.ntotal},
+          {"dly_samples", r.dly_samples},
+          {"es", r.es},
+          {"tc", r.tc},
+          {"t_s", r.t_s}};
+}
+
+AeReading readingFromJson(const json& j) {
+  AeReading r;
+  r.ntotal = j.at("ntotal").get<int>();
+  r.dly_samples = j.at("dly_samples").get<double>();
+  r.es = j.at("es").get<int>();
+  r.tc = j.at("tc").get<int>();
+  r.t_s = j.at("t_s").get<double>();
+  return r;
+}
+
+json protocolToJsonRad(const Protocol& p) {
+  json targets = json::array();
+  for (const auto& t : p.targets)
+    targets.push_back({{"rotation_rad", vecToJson(t.rotation_rad)},
+                       {"ae_xz_mm", vecToJson(t.ae_xz_mm)},
+                       {"label", t.label}});
+  return {{"name", p.name}, {"description", p.description}, {"targets", targets}};
+}
+
+Protocol protocolFromJsonRad(const json& j) {
+  Protocol p;
+  p.name = j.at("name").get<std::string>();
+  p.description = j.value("description", "");
+  for (const auto& t : j.at("targets")) {
+    ProtocolTarget pt;
+    pt.rotation_rad = vecFromJson<3>(t.at("rotation_rad"), "protocol.targets.rotation_rad");
+    pt.ae_xz_mm = vecFromJson<2>(t.at("ae_xz_mm"), "protocol.targets.ae_xz_mm");
+    pt.label = t.value("label", "");
+    p.targets.push_back(pt);
+  }
+  return p;
+}
+
+json probeToJson(const ProbeGeometry& g) {
+  return {{"element_count", g.element_count},
+          {"aperture_mm", g.aperture_mm},
+          {"sampling_rate_hz", g.sampling_rate_hz},
+          {"sos_m_per_s", g.sos_m_per_s},
+          {"depth_mm", g.depth_mm}};
+}
+
+ProbeGeometry probeFromJson(const json& j) {
+  ProbeGeometry g;
+  g.element_count = j.at("element_count").get<int>();
+  g.aperture_mm = j.at("aperture_mm").get<double>();
+  g.sampling_rate_hz = j.at("sampling_rate_hz").get<double>();
+  g.sos_m_per_s = j.at("sos_m_per_s").get<double>();
+  g.depth_mm = j.at("depth_mm").get<double>();
+  return g;
+}
+
+json teachToJson(const Teach& t) {
+  return {{"base_T_tool_O", poseToJson(t.base_T_tool_O)},
+          {"base_t_Px", vecToJson(t.base_t_Px)},
+          {"base_t_Py", vecToJson(t.base_t_Py)},
+          {"tool_t_image_offset", vecToJson(t.tool_t_image_offset)},
+          {"base_up", vecToJson(t.base_up)}};
+}
+
+Teach teachFromJson(const json& j) {
+  Teach t;
+  t.base_T_tool_O = poseFromJson(j.at("base_T_tool_O"), "teach.base_T_tool_O");
+  t.base_t_Px = vecFromJson<3>(j.at("base_t_Px"), "teach.base_t_Px");
+  t.base_t_Py = vecFromJson<3>(j.at("base_t_Py"), "teach.base_t_Py");
+  t.tool_t_image_offset = vecFromJson<3>(j.at("tool_t_image_offset"), "teach.tool_t_image_offset");
+  t.base_up = vecFromJson<3>(j.at("base_up"), "teach.base_up");
+  return t;
+}
+
+json observationToJson(const JournalObservation& o, const char* type) {
+  const Observation& ob = o.observation;
+  json profile = json::array();
+  for (const auto& s : ob.tc_profile) profile.push_back({s.y_mm, s.tc});
+  json j = {{"type", type},
+            {"target", o.target},
+            {"base_T_tool", poseToJson(ob.base_T_tool)},
+            {"p_image", vecToJson(ob.p_image)},
+            {"time_s", ob.time_s},
+            {"tags", ob.tags},
+            {"tc_profile", profile},
+            {"search",
+             {{"strategy", o.cost.strategy},
+              {"moves", o.cost.moves},
+              {"reads", o.cost.reads},
+              {"duration_s", o.cost.duration_s},
+              {"approach_s", o.cost.approach_s},
+              {"fitted_sigma_mm", o.cost.fitted_sigma_mm}}}};
+  if (ob.reading) j["reading"] = readingToJson(*ob.reading);
+  return j;
+}
+
+JournalObservation observationFromJson(const json& j) {
+  JournalObservation o;
+  o.target = j.at("target").get<int>();
+  Observation& ob = o.observation;
+  ob.base_T_tool = poseFromJson(j.at("base_T_tool"), "base_T_tool");
+  ob.p_image = vecFromJson<3>(j.at("p_image"), "p_image");
+  ob.time_s = j.at("time_s").get<double>();
+  ob.tags = j.at("tags").get<std::vector<std::string>>();
+  for (const auto& s : j.at("tc_profile"))
+    ob.tc_profile.push_back(TcSample{s.at(0).get<double>(), s.at(1).get<int>()});
+  if (j.contains("reading")) ob.reading = readingFromJson(j.at("reading"));
+  const json& c = j.at("search");
+  o.cost.strategy = c.at("strategy").get<std::string>();
+  o.cost.moves = c.at("moves").get<int>();
+  o.cost.reads = c.at("reads").get<int>();
+  o.cost.duration_s = c.at("duration_s").get<double>();
+  o.cost.approach_s = c.at("approach_s").get<double>();
+  o.cost.fitted_sigma_mm = c.value("fitted_sigma_mm", 0.0);
+  return o;
+}
+
+int openOrThrow(const std::filesystem::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    throw IoError(fmt::format("cannot open journal '{}': {}{}", path.string(), std::strerror(err),
+                              err == EEXIST ? " (a previous run's journal: continue it with "
+                                              "--resume, or choose another --journal file)"
+                                            : ""));
+  }
+  return fd;
+}
+
+}  // namespace
+
+json poseToJson(const Eigen::Isometry3d& T) {
+  json a = json::array();
+  const Eigen::Matrix4d M = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(M(r, c));
+  return a;
+}
+
+Eigen::Isometry3d poseFromJson(const json& j, const std::string& what) {
+  const Eigen::Matrix<double, 16, 1> v = vecFromJson<16>(j, what);
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M(r, c) = v[4 * r + c];
+  const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6) ||
+      !(std::abs(R.determinant() - 1.0) < 1e-6))
+    throw InvalidArgument(fmt::format("{}: the rotation part is not a rotation matrix", what));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = R;
+  T.translation() = M.topRightCorner<3, 1>();
+  return T;
+}
+
+bool JournalContents::hasTarget(int k) const {
+  for (const auto& o : observations)
+    if (o.target == k) return true;
+  return false;
+}
+
+JournalWriter JournalWriter::create(const std::filesystem::path& path, const Protocol& protocol,
+                                    const Teach& teach, const ProbeGeometry& probe,
+                                    const std::string& strategy, const json& context) {
+  JournalWriter w(path, openOrThrow(path, O_WRONLY | O_CREAT | O_EXCL | O_APPEND));
+  w.writeLine({{"type", "header"},
+               {"format", "aecal-journal"},
+               {"version", kJournalVersion},
+               {"protocol", protocolToJsonRad(protocol)},
+               {"teach", teachToJson(teach)},
+               {"probe", probeToJson(probe)},
+               {"strategy", strategy},
+               {"context", context}});
+  return w;
+}
+
+JournalWriter JournalWriter::resume(const std::filesystem::path& path,
+                                    const JournalContents& contents) {
+  const int fd = openOrThrow(path, O_WRONLY | O_APPEND);
+  // Cut a torn last line so the next record starts on a line of its own.
+  if (::ftruncate(fd, static_cast<off_t>(contents.valid_bytes)) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw IoError(fmt::format("cannot truncate the torn last line of journal '{}': {}",
+                              path.string(), std::strerror(err)));
+  }
+  return JournalWriter(path, fd);
+}
+
+JournalWriter::JournalWriter(JournalWriter&& other) noexcept
+    : path_(std::move(other.path_)), fd_(other.fd_) {
+  other.fd_ = -1;
+}
+
+JournalWriter& JournalWriter::operator=(JournalWriter&& other) noexcept {
+  if (this != &other) {
+    close();
+    path_ = std::move(other.path_);
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
+}
+
+JournalWriter::~JournalWriter() { close(); }
+
+void JournalWriter::close() noexcept {
+  if (fd_ >= 0) {
+    ::fsync(fd_);
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+void JournalWriter::writeLine(const json& line) {
+  if (fd_ < 0) throw IoError(fmt::format("journal '{}' is closed; cannot append", path_.string()));
+  const std::string text = line.dump() + "\n";
+  // One write(2) per line (O_APPEND): a crash leaves at most a torn last line, never a gap.
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd_, text.data() + done, text.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(fmt::format("cannot write journal '{}': {} (is the disk full?)", path_.string(),
+                                std::strerror(errno)));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd_) != 0)
+    throw IoError(
+        fmt::format("cannot fsync journal '{}': {}", path_.string(), std::strerror(errno)));
+}
+
+void JournalWriter::writeOrigin(const JournalObservation& origin) {
+  writeLine(observationToJson(origin, "origin"));
+}
+
+void JournalWriter::writeObservation(const JournalObservation& observation) {
+  writeLine(observationToJson(observation, "observation"));
+}
+
+void JournalWriter::writeEstimate(std::size_t n, const Eigen::Isometry3d& tool_T_image,
+                                  const std::optional<Eigen::Vector4d>& corner_sigma_mm,
+                                  double time_s) {
+  json j = {{"type", "estimate"},
+            {"observations", n},
+            {"tool_T_image", poseToJson(tool_T_image)},
+            {"time_s", time_s}};
+  if (corner_sigma_mm) j["corner_sigma_mm"] = vecToJson(*corner_sigma_mm);
+  writeLine(j);
+}
+
+void JournalWriter::writePause(const std::string& status, const std::string& message,
+                               double time_s) {
+  writeLine({{"type", "pause"}, {"status", status}, {"message", message}, {"time_s", time_s}});
+}
+
+void JournalWriter::writeEnd(double time_s) { writeLine({{"type", "end"}, {"time_s", time_s}}); }
+
+JournalContents readJournal(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    throw IoError(fmt::format("cannot open journal '{}': {}", path.string(), std::strerror(errno)));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  JournalContents c;
+  std::size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    ++line_no;
+    const std::size_t nl = text.find('\n', pos);
+    const bool complete = nl != std::string::npos;
+    const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
+    if (!complete) {
+      // The engine counts a line as written only after its newline reached the disk (one
+      // write + fsync), so a line without one was never acknowledged: drop it.
+      c.warning = fmt::format(
+          "{}:{}: dropped a torn last line ({} bytes, a run interrupted mid-write); nothing "
+          "recorded before it is lost",
+          path.string(), line_no, line.size());
+      break;
+    }
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::parse_error& e) {
+      throw ParseError(path.string(), line_no, 0,
+                       std::string("not a JSON line (") + e.what() +
+                           "); the journal is damaged: fix or remove this line");
+    }
+    try {
+      const std::string type = j.at("type").get<std::string>();
+      if (line_no == 1) {
+        if (type != "header" || j.value("format", "") != "aecal-journal")
+          throw InvalidArgument("the first line is not an aecal-journal header");
+        if (j.at("version").get<int>() > kJournalVersion)
+          throw InvalidArgument(fmt::format("journal version {} is newer than this aecal ({})",
+                                            j.at("version").get<int>(), kJournalVersion));
+        c.header = j;
+        c.protocol = protocolFromJsonRad(j.at("protocol"));
+        c.teach = teachFromJson(j.at("teach"));
+        c.probe = probeFromJson(j.at("probe"));
+        c.strategy = j.at("strategy").get<std::string>();
+        c.context = j.value("context", json::object());
+      } else if (type == "origin") {
+        c.origin = observationFromJson(j);
+      } else if (type == "observation") {
+        JournalObservation o = observationFromJson(j);
+        if (o.target < 0 || o.target >= static_cast<int>(c.protocol.targets.size()))
+          throw InvalidArgument(fmt::format("target {} is not in the protocol (0..{})", o.target,
+                                            c.protocol.targets.size() - 1));
+        if (c.hasTarget(o.target))
+          throw InvalidArgument(fmt::format("target {} is recorded twice", o.target));
+        c.observations.push_back(std::move(o));
+      } else if (type == "end") {
+        c.ended = true;
+      } else if (type != "estimate" && type != "pause") {
+        throw InvalidArgument("unknown line type '" + type + "'");
+      }
+    } catch (const ParseError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw ParseError(path.string(), line_no, 0, e.what());
+    }
+    c.valid_bytes = nl + 1;
+    pos = nl + 1;
+  }
+  if (c.header.is_null()) throw ParseError(path.string(), 1, 0, "empty journal: no header line");
+  return c;
+}
+
+Dataset datasetFromJournal(const JournalContents& contents, const std::string& journal_name) {
+  Dataset d;
+  d.unit = PointUnit::Millimetre;
+  d.probe = contents.probe;
+  d.provenance = "aecal collect journal " + journal_name + " (protocol " + contents.protocol.name +
+                 ", strategy " + contents.strategy + ")";
+  for (const auto& o : contents.observations) d.observations.push_back(o.observation);
+  return d;
+}
+
+}  // namespace aecal::collect

@@ -1,0 +1,312 @@
+#include "aecal/collect/search.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <fmt/format.h>
+#include <Eigen/Dense>
+
+#include "aecal/core/error.hpp"
+
+namespace aecal::collect {
+namespace {
+
+/// Bookkeeping shared by both strategies: move, read, count, remember.
+class Sampler {
+ public:
+  Sampler(SearchAxis& axis, SearchOutcome& outcome) : axis_(axis), out_(outcome) {}
+
+  /// Move to s (if not there), read `reads` frames, record and return the sample.
+  AxisSample at(double s_mm, int reads) {
+    if (!has_position_ || std::abs(s_mm - commanded_mm_) > 1e-9) {
+      measured_mm_ = axis_.moveTo(s_mm);
+      commanded_mm_ = s_mm;
+      has_position_ = true;
+      ++out_.moves;
+    } else if (!has_measured_) {
+      measured_mm_ = s_mm;
+    }
+    has_measured_ = true;
+    AxisSample sample{measured_mm_, axis_.readTc(reads), reads};
+    out_.reads += reads;
+    out_.samples.push_back(sample);
+    return sample;
+  }
+
+  /// Start position: the engine put the probe there, no move.
+  void startAt(double s_mm) {
+    commanded_mm_ = s_mm;
+    measured_mm_ = s_mm;
+    has_position_ = true;
+  }
+
+  /// Move without reading (the final "move to the best one").
+  double moveOnly(double s_mm) {
+    if (std::abs(s_mm - commanded_mm_) > 1e-9) {
+      measured_mm_ = axis_.moveTo(s_mm);
+      commanded_mm_ = s_mm;
+      ++out_.moves;
+    }
+    return measured_mm_;
+  }
+
+  /// Send the current position again (the arm lands within its repeatability of a command).
+  void recommand() {
+    measured_mm_ = axis_.moveTo(commanded_mm_);
+    ++out_.moves;
+  }
+
+  double commanded() const { return commanded_mm_; }
+
+ private:
+  SearchAxis& axis_;
+  SearchOutcome& out_;
+  double commanded_mm_ = 0;
+  double measured_mm_ = 0;
+  bool has_position_ = false;
+  bool has_measured_ = false;
+};
+
+std::string notFoundMessage(const SearchOutcome& o, double limit_mm) {
+  return fmt::format(
+      "the AE was not found within {:.1f} mm along the image y axis (TC stayed 0 over {} "
+      "positions, {} AE frames). At large angles the AE may be too insensitive: raise the AE "
+      "board's sensitivity (or lower its threshold), check the AE is in the water and faces the "
+      "probe, or move the probe so that the AE lies ahead of it along +y",
+      limit_mm, o.samples.size(), o.reads);
+}
+
+void validate(const SearchOptions& o) {
+  if (!(o.limit_mm > 0) || !(o.coarse_step_mm > 0) || !(o.fine_step_mm > 0) || o.fine_samples < 2 ||
+      o.paper_reads_per_sample < 1 || o.fast_reads_per_sample < 1 || !(o.fast_beam_sigma_mm > 0) ||
+      !(o.fast_tolerance_mm > 0) || o.fast_max_samples < 3 || !(o.paper_last_halved_step_mm > 0)) {
+    throw InvalidArgument(
+        fmt::format("SearchOptions: every length must be > 0, fine_samples >= 2, reads >= 1 and "
+                    "fast_max_samples >= 3 (limit_mm={}, coarse_step_mm={}, fine_step_mm={}, "
+                    "fine_samples={}, fast_beam_sigma_mm={}, fast_max_samples={})",
+                    o.limit_mm, o.coarse_step_mm, o.fine_step_mm, o.fine_samples,
+                    o.fast_beam_sigma_mm, o.fast_max_samples));
+  }
+}
+
+}  // namespace
+
+GaussianFit fitGaussian(const std::vector<AxisSample>& samples, double sigma_prior_mm) {
+  std::vector<AxisSample> lit;
+  for (const auto& s : samples)
+    if (s.tc > 0) lit.push_back(s);
+  GaussianFit fit;
+  if (lit.size() < 2) return fit;
+  // Centre s for conditioning: the fit is exact for any shift.
+  double wsum = 0, s0 = 0;
+  for (const auto& s : lit) {
+    wsum += s.tc * s.reads;
+    s0 += s.tc * s.reads * s.s_mm;
+  }
+  s0 /= wsum;
+  double spread = 0;
+  for (const auto& s : lit) spread = std::max(spread, std::abs(s.s_mm - s0));
+  if (spread < 1e-6) return fit;  // all samples at one position
+
+  // Three-parameter fit needs three distinct positions; otherwise fix the curvature.
+  int distinct = 0;
+  {
+    std::vector<double> pos;
+    for (const auto& s : lit) pos.push_back(s.s_mm);
+    std::sort(pos.begin(), pos.end());
+    distinct = 1;
+    for (std::size_t i = 1; i < pos.size(); ++i)
+      if (pos[i] - pos[i - 1] > 1e-3) ++distinct;
+  }
+  const bool full = distinct >= 3;
+  const Eigen::Index n = static_cast<Eigen::Index>(lit.size());
+  const Eigen::Index m = full ? 3 : 2;
+  const double c_fixed = -1.0 / (2.0 * sigma_prior_mm * sigma_prior_mm);
+  Eigen::MatrixXd A(n, m);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto& s = lit[static_cast<std::size_t>(i)];
+    const double w = std::sqrt(s.tc * s.reads);  // sqrt of inverse variance of log TC
+    const double u = s.s_mm - s0;
+    A(i, 0) = w;
+    A(i, 1) = w * u;
+    if (full) A(i, 2) = w * u * u;
+    b(i) = w * (std::log(s.tc) - (full ? 0.0 : c_fixed * u * u));
+  }
+  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
+  const double c = full ? x(2) : c_fixed;
+  if (!(c < 0) || !std::isfinite(x(1))) return fit;
+  fit.ok = true;
+  fit.mu_mm = s0 - x(1) / (2.0 * c);
+  fit.sigma_mm = std::sqrt(-1.0 / (2.0 * c));
+  const double u_mu = fit.mu_mm - s0;
+  fit.peak_tc = std::exp(x(0) + x(1) * u_mu + c * u_mu * u_mu);
+  return fit;
+}
+
+SearchOutcome PaperSearch::search(SearchAxis& axis, const SearchOptions& opt) {
+  validate(opt);
+  SearchOutcome out;
+  Sampler sampler(axis, out);
+  const int reads = opt.paper_reads_per_sample;
+  double step = opt.coarse_step_mm;
+  double s = 0;
+  sampler.startAt(0);
+  double prev = sampler.at(s, reads).tc;
+  bool lit = prev > 0;
+  // Bound the whole search: the limit plus the back-offs it can make (each halving halves them).
+  const int max_positions = static_cast<int>(std::ceil(opt.limit_mm / opt.fine_step_mm)) + 16;
+  while (static_cast<int>(out.samples.size()) < max_positions) {
+    if (s + step > opt.limit_mm) break;  // AE not met (or TC still rising) within the limit
+    s += step;
+    const double tc = sampler.at(s, reads).tc;
+    lit = lit || tc > 0;
+    if (prev > 0 && tc < prev) {
+      // Past the peak: back by twice the step, then halve it (paper).
+      s -= 2 * step;
+      if (step <= opt.paper_last_halved_step_mm * (1 + 1e-9)) {
+        // Final scan: fine_samples TC values fine_step apart, then move to the largest.
+        AxisSample best{0, -1, reads};
+        double best_cmd = s;
+        for (int k = 0; k < opt.fine_samples; ++k) {
+          const double sk = s + k * opt.fine_step_mm;
+          const AxisSample a = sampler.at(sk, reads);
+          if (a.tc > best.tc) {
+            best = a;
+            best_cmd = sk;
+          }
+        }
+        sampler.moveOnly(best_cmd);
+        out.found = true;
+        out.s_best_mm = best_cmd;
+        out.tc_best = best.tc;
+        return out;
+      }
+      step /= 2;
+      prev = sampler.at(s, reads).tc;
+    } else {
+      prev = tc;
+    }
+  }
+  out.found = false;
+  out.message = lit ? fmt::format(
+                          "TC did not peak within {:.1f} mm along the image y axis ({} positions): "
+                          "the AE signal is unstable or the beam is wider than expected; check the "
+                          "AE board's threshold and that nothing moves in the tank",
+                          opt.limit_mm, out.samples.size())
+                    : notFoundMessage(out, opt.limit_mm);
+  return out;
+}
+
+SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
+  validate(opt);
+  SearchOutcome out;
+  Sampler sampler(axis, out);
+  const int reads = opt.fast_reads_per_sample;
+  const double sigma0 = sigma_mm_ > 0 ? sigma_mm_ : opt.fast_beam_sigma_mm;
+
+  // 1. Coarse steps until the beam is lit.
+  double s = 0;
+  sampler.startAt(0);
+  AxisSample first = sampler.at(s, reads);
+  while (!(first.tc > 0)) {
+    if (s + opt.coarse_step_mm > opt.limit_mm) {
+      out.message = notFoundMessage(out, opt.limit_mm);
+      return out;
+    }
+    s += opt.coarse_step_mm;
+    first = sampler.at(s, reads);
+  }
+  const double s_lit = sampler.commanded();
+  const int budget = static_cast<int>(out.samples.size()) + opt.fast_max_samples;
+
+  // 2. A second lit sample one sigma further gives a first peak estimate with the prior width.
+  //    If it is dark (beam edge seen from the far side), look one sigma back instead.
+  AxisSample second = sampler.at(s_lit + sigma0, reads);
+  if (!(second.tc > 0)) sampler.at(s_lit - sigma0, reads);
+
+  // 3. Sample the flanks of the current estimate, where a sample tells most about the peak
+  //    position (|s - mu| = sqrt(2) sigma maximises (s - mu)^2 TC(s) for a Gaussian), refit,
+  //    until the estimate settles.
+  double mu_prev = std::numeric_limits<double>::quiet_NaN();
+  GaussianFit fit = fitGaussian(out.samples, sigma0);
+  auto lo_hi = [&]() {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& a : out.samples)
+      if (a.tc > 0) {
+        lo = std::min(lo, a.s_mm);
+        hi = std::max(hi, a.s_mm);
+      }
+    return std::pair{lo, hi};
+  };
+  while (static_cast<int>(out.samples.size()) < budget) {
+    const auto [lo, hi] = lo_hi();
+    if (!fit.ok) {
+      // Monotone so far: walk towards the brighter end.
+      double tc_at_lo = 0, tc_at_hi = 0;
+      for (const auto& a : out.samples) {
+        if (a.s_mm == lo) tc_at_lo = a.tc;
+        if (a.s_mm == hi) tc_at_hi = a.tc;
+      }
+      sampler.at(tc_at_hi >= tc_at_lo ? hi + sigma0 : lo - sigma0, reads);
+      fit = fitGaussian(out.samples, sigma0);
+      continue;
+    }
+    // Do not extrapolate far from the data: the model is only trusted near the samples.
+    const double mu = std::clamp(fit.mu_mm, lo - 2 * sigma0, hi + 2 * sigma0);
+    if (std::isfinite(mu_prev) && std::abs(mu - mu_prev) < opt.fast_tolerance_mm) break;
+    mu_prev = mu;
+    const double sig = std::clamp(fit.sigma_mm, 0.5 * sigma0, 2.0 * sigma0);
+    const double d = std::sqrt(2.0) * sig;
+    for (double target : {mu - d, mu + d}) {
+      bool near_existing = false;
+      for (const auto& a : out.samples)
+        if (std::abs(a.s_mm - target) < 0.25 * sig) near_existing = true;
+      if (!near_existing && static_cast<int>(out.samples.size()) < budget)
+        sampler.at(target, reads);
+    }
+    fit = fitGaussian(out.samples, sigma0);
+  }
+  if (!fit.ok) {
+    out.message = fmt::format(
+        "TC did not form a peak along the image y axis after {} positions (last TC {:.0f}): "
+        "the AE signal is unstable; check the AE board's threshold and that nothing moves in "
+        "the tank",
+        out.samples.size(), out.samples.back().tc);
+    return out;
+  }
+
+  // 4. Move to the peak, read there (confirmation, and the sample joins the fit).
+  const auto [lo, hi] = lo_hi();
+  double mu = std::clamp(fit.mu_mm, lo - sigma0, hi + sigma0);
+  AxisSample at_peak = sampler.at(mu, reads);
+  const GaussianFit refit = fitGaussian(out.samples, sigma0);
+  if (refit.ok && std::abs(refit.mu_mm - mu) > opt.fast_tolerance_mm) {
+    mu = std::clamp(refit.mu_mm, lo - sigma0, hi + sigma0);
+    at_peak = sampler.at(mu, reads);
+  }
+  // The arm lands within its repeatability of the command: if it reports a position further
+  // than the tolerance from the peak, command it again (twice at most).
+  for (int k = 0; k < 2 && std::abs(at_peak.s_mm - mu) > opt.fast_tolerance_mm; ++k) {
+    sampler.recommand();
+    at_peak = sampler.at(sampler.commanded(), reads);
+  }
+  if (refit.ok)
+    sigma_mm_ =
+        std::clamp(refit.sigma_mm, 0.25 * opt.fast_beam_sigma_mm, 4.0 * opt.fast_beam_sigma_mm);
+  out.found = true;
+  out.s_best_mm = sampler.commanded();
+  out.tc_best = at_peak.tc;
+  out.fitted_sigma_mm = refit.ok ? refit.sigma_mm : fit.sigma_mm;
+  return out;
+}
+
+std::unique_ptr<MidPlaneSearch> makeSearch(std::string_view name) {
+  if (name == "paper") return std::make_unique<PaperSearch>();
+  if (name == "fast") return std::make_unique<FastSearch>();
+  throw InvalidArgument(fmt::format("unknown search strategy '{}': use 'paper' or 'fast'", name));
+}
+
+}  // namespace aecal::collect
