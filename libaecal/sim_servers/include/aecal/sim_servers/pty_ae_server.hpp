@@ -1,0 +1,125 @@
+#pragma once
+/// \file
+/// The AE board on a pseudo-terminal: writes readings from any aecal::AeSensor (the
+/// simulator's SimAeSensor, a test source) as board lines at the frame rate into a pty master,
+/// so the real serial adapter (aecal::serial_ae::SerialAeSensor) reads the slave path exactly
+/// as it reads /dev/ttyUSB0. Faults on demand: raw bytes on the line (garbage, overlong, cut
+/// lines), unplug (the master closes: the reader sees a hang-up and the path disappears) and
+/// replug (a new pty, usually under a new path, like a re-enumerated USB adapter).
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <thread>
+
+#include "aecal/core/devices.hpp"
+#include "aecal/serial_ae/line_parser.hpp"
+
+namespace aecal::sim_servers {
+
+/// How the pty AE server paces and writes.
+struct PtyAeServerOptions {
+  /// Lines per wall-clock second [Hz]: the US frame rate (30 by default). For a simulator
+  /// running `time_scale` times real time, use frame rate x time_scale.
+  double frame_rate_hz = 30.0;
+  /// The board's line format (default "ntotal,dly,es,tc").
+  serial_ae::LineFormat format;
+  /// Timeout passed to AeSensor::read for each frame [ms] (the sensor's own time base).
+  std::chrono::milliseconds source_timeout{100};
+  /// If set, a symlink kept pointing at the current slave and removed while unplugged, like
+  /// udev's /dev/serial/by-id/... link: readers can always open this one name.
+  std::string link_path;
+  /// When the source throws IoError (the simulated board unplugged) the pty is unplugged too,
+  /// and replugged (new pty) at the first reading the source delivers again.
+  bool follow_source_unplug = true;
+  /// Called (on the calling or the server thread, without the server's lock) with the new slave
+  /// path after every plug and with "" after every unplug, e.g. to print it.
+  std::function<void(const std::string& slave_path)> on_plug;
+};
+
+/// Counters of what the server did (monotonic).
+struct PtyAeServerStats {
+  std::uint64_t frames = 0;          ///< frame ticks
+  std::uint64_t lines_written = 0;   ///< reading lines fully handed to the pty
+  std::uint64_t no_reading = 0;      ///< frames where the source gave no reading (timeout, drop)
+  std::uint64_t lines_dropped = 0;   ///< readings not written (unplugged, or nobody reading)
+  std::uint64_t injected_bytes = 0;  ///< bytes written by injectBytes()
+  std::uint64_t plugs = 0;           ///< ptys opened (the first one included)
+  std::uint64_t unplugs = 0;         ///< ptys closed
+  /// Frames where the source threw something other than IoError, or a replug failed; the
+  /// frame thread carries on. The last message is in PtyAeServer::lastError().
+  std::uint64_t errors = 0;
+};
+
+/// See file comment. Thread-safe: the frame thread and callers share one mutex.
+class PtyAeServer {
+ public:
+  /// A frame's reading: std::nullopt for "no line this frame"; throw TimeoutError for the same;
+  /// throw IoError for "the board is unplugged".
+  using Source = std::function<std::optional<AeReading>()>;
+
+  /// Opens the first pty now (slavePath() is valid before start()). Throws IoError if no pty
+  /// can be opened, InvalidArgument for a bad frame rate or line format.
+  explicit PtyAeServer(Source source, PtyAeServerOptions options = {});
+  /// Reads `sensor` once per frame with options.source_timeout, holding `sensor_mutex` (if
+  /// given; e.g. SimController::worldMutex()) around each read. `sensor` must outlive the
+  /// server.
+  PtyAeServer(AeSensor& sensor, PtyAeServerOptions options = {},
+              std::recursive_mutex* sensor_mutex = nullptr);
+  PtyAeServer(const PtyAeServer&) = delete;
+  PtyAeServer& operator=(const PtyAeServer&) = delete;
+  /// Stops the frame thread and unplugs.
+  ~PtyAeServer();
+
+  /// Start writing a line per frame on a background thread. Idempotent.
+  void start();
+  /// Stop the frame thread (the pty stays plugged). Idempotent.
+  void stop();
+
+  /// Current slave path ("/dev/pts/N"); "" while unplugged.
+  std::string slavePath() const;
+  /// options.link_path if set, else slavePath(): the name a reader should open.
+  std::string devicePath() const;
+  bool plugged() const;
+
+  /// Write raw bytes onto the line now (garbage, an overlong or a cut line). Returns the number
+  /// of bytes the pty accepted (0 while unplugged).
+  std::size_t injectBytes(std::string_view bytes);
+  /// Pull the plug: close the pty (its slave path disappears; a reader gets a hang-up).
+  void unplug();
+  /// Plug in again: a new pty (the kernel may or may not reuse the old number). Returns the
+  /// new slave path. Throws IoError if no pty can be opened.
+  std::string replug();
+
+  PtyAeServerStats stats() const;
+  /// The last error counted in PtyAeServerStats::errors, "" if none.
+  std::string lastError() const;
+
+ private:
+  void run();
+  void tick();
+  std::string plugLocked();
+  void unplugLocked();
+  std::size_t writeLocked(std::string_view bytes);
+  void notify(const std::string& path);
+
+  Source source_;
+  PtyAeServerOptions options_;
+  mutable std::mutex m_;
+  std::condition_variable cv_;
+  bool running_ = false;
+  std::thread thread_;
+  int master_ = -1;
+  int slave_ = -1;  // held open so the pty keeps its (raw) settings with no reader attached
+  std::string slave_path_;
+  bool source_unplugged_ = false;  // unplugged because the source said so (auto replug)
+  PtyAeServerStats stats_;
+  std::string last_error_;
+};
+
+}  // namespace aecal::sim_servers
