@@ -1,0 +1,103 @@
+// Malformed JSON data sets: ParseError with the JSON pointer of the bad field and, for files,
+// its line and column (counted by hand from the literal text).
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/io/dataset_io.hpp"
+#include "io_test_util.hpp"
+
+using namespace aecal;
+using test::catchParseError;
+using test::checkLocation;
+
+namespace {
+
+// Line numbers: 1 "{", 2 format, 3 version, 4 unit, 5-6 probe, 7 observations, 8-11 obs 0,
+// 12-14 obs 1.
+const std::string kValid = R"({
+  "format": "aecal-dataset",
+  "version": 1,
+  "unit": "mm",
+  "probe": {"element_count": 128, "aperture_mm": 38, "sampling_rate_hz": 40000000,
+            "sos_m_per_s": 1540, "depth_mm": 40},
+  "observations": [
+    {"time_s": 0,
+     "base_T_tool": [[1, 0, 0, 400], [0, 1, 0, -100], [0, 0, 1, 300], [0, 0, 0, 1]],
+     "p_image_xz": [-5, 20],
+     "tags": ["eval"]},
+    {"time_s": 1,
+     "base_T_tool": [[0, -1, 0, 410], [1, 0, 0, -90], [0, 0, 1, 310], [0, 0, 0, 1]],
+     "p_image_xz": [6, 25]}
+  ]
+}
+)";
+
+struct File {
+  test::ScratchDir dir{"json_err"};
+  std::filesystem::path path = dir / "d.json";
+  ParseError read(const std::string& text) {
+    test::writeFile(path, text);
+    return catchParseError([&] { (void)io::readDataset(path); });
+  }
+};
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto p = text.find(from);
+  REQUIRE(p != std::string::npos);
+  return text.replace(p, from.size(), to);
+}
+
+}  // namespace
+
+TEST_CASE("json dataset: the valid text parses", "[io][json]") {
+  File f;
+  test::writeFile(f.path, kValid);
+  const Dataset d = io::readDataset(f.path);
+  REQUIRE(d.observations.size() == 2);
+  CHECK(d.observations[1].base_T_tool.linear()(0, 1) == -1.0);
+  CHECK(d.observations[1].p_image == Eigen::Vector3d(6, 0, 25));
+  CHECK(d.observations[0].tags == std::vector<std::string>{"eval"});
+}
+
+TEST_CASE("json dataset: syntax errors and empty files", "[io][json]") {
+  File f;
+  checkLocation(f.read(""), f.path, 1, 1, "empty file");
+  // A trailing comma after the last element of base_T_tool on line 13: the parser stops at
+  // the ']' that follows it (column 84).
+  const ParseError e = f.read(replaced(kValid, "[0, 0, 0, 1]],\n     \"p_image_xz\": [6",
+                                       "[0, 0, 0, 1],],\n     \"p_image_xz\": [6"));
+  checkLocation(e, f.path, 13, 84, "invalid JSON");
+}
+
+TEST_CASE("json dataset: missing, unknown and mistyped fields name their pointer", "[io][json]") {
+  File f;
+  // Missing p_image_xz in observation 1: located at observation 1's object (line 12, col 5).
+  checkLocation(f.read(replaced(kValid, ",\n     \"p_image_xz\": [6, 25]", "")), f.path, 12, 5,
+                "/observations/1/p_image_xz: missing");
+  // A typo is an unknown key, not silently ignored (line 10, column 6).
+  checkLocation(f.read(replaced(kValid, "\"p_image_xz\": [-5", "\"p_iamge_xz\": [-5")), f.path, 10,
+                20, "/observations/0/p_iamge_xz: unknown key");
+  // A string where a number belongs (line 10, column 21).
+  checkLocation(f.read(replaced(kValid, "[-5, 20]", "[\"-5\", 20]")), f.path, 10, 21,
+                "/observations/0/p_image_xz/0");
+  // p as (x, y, z): the format stores (x, z).
+  checkLocation(f.read(replaced(kValid, "[6, 25]", "[6, 0, 25]")), f.path, 14, 20,
+                "expected an array of 2");
+  checkLocation(f.read(replaced(kValid, "\"mm\"", "\"inch\"")), f.path, 4, 11,
+                "unknown unit \"inch\"");
+  checkLocation(f.read(replaced(kValid, "\"version\": 1", "\"version\": 3")), f.path, 3, 14,
+                "version 3 is not supported");
+  checkLocation(f.read(replaced(kValid, "\"aecal-dataset\"", "\"aecal-result\"")), f.path, 2, 13,
+                "/format");
+}
+
+TEST_CASE("json dataset: non-rigid poses", "[io][json]") {
+  File f;
+  // Not orthonormal: at base_T_tool of observation 1 (line 13, column 21).
+  checkLocation(f.read(replaced(kValid, "[[0, -1, 0, 410]", "[[0, -1.01, 0, 410]")), f.path, 13, 21,
+                "/observations/1/base_T_tool: the rotation is not orthonormal");
+  // A last row that is not 0 0 0 1 (line 9, column 71).
+  checkLocation(f.read(replaced(kValid, "300], [0, 0, 0, 1]]", "300], [0, 0, 1, 1]]")), f.path, 9,
+                71, "/observations/0/base_T_tool/3");
+}
