@@ -1,0 +1,105 @@
+#pragma once
+/// \file
+/// UrRobot: the aecal::Robot interface on a real Universal Robots controller. Poses come from the
+/// RTDE stream (actual_TCP_pose), moves go out as URScript `movel` programs on the secondary
+/// interface, and completion, protective stops and e-stops are read back from the same RTDE
+/// stream. Units are converted at this boundary only: the library's base_T_tool [mm] <-> UR's
+/// p[x, y, z, rx, ry, rz] [m, rotation vector rad] (core/ur_pose.hpp).
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "aecal/core/devices.hpp"
+#include "aecal/ur/dashboard.hpp"
+#include "aecal/ur/rtde_client.hpp"
+#include "aecal/ur/urscript.hpp"
+
+namespace aecal::ur {
+
+struct UrRobotOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t rtde_port = rtde::kDefaultPort;
+  std::uint16_t secondary_port = urscript::kSecondaryPort;
+  std::uint16_t dashboard_port = dashboard::kDefaultPort;
+  /// RTDE output frequency [Hz]; 0 = the controller's maximum (125 Hz CB3, 500 Hz e-Series).
+  double rtde_frequency_hz = 0.0;
+  /// Connect and request deadline of each interface.
+  std::chrono::milliseconds io_timeout{2000};
+  /// A move is complete when the reported pose is this close to the target [mm]: 5x the UR5's
+  /// 0.1 mm repeatability, so a good move always passes and a stopped one does not.
+  double position_tolerance_mm = 0.5;
+  /// ... and this close in orientation [rad] (0.2 deg).
+  double rotation_tolerance_rad = 0.0035;
+  /// ... and the tool is slower than this [mm/s] (a reported-pose noise of 0.03 mm at 125 Hz
+  /// differentiates to a few mm/s at most; controllers report filtered speeds near 0).
+  double settled_speed_mm_per_s = 1.0;
+  /// ... and rotating slower than this [rad/s].
+  double settled_angular_speed_rad_per_s = 0.01;
+  /// Deceleration of stop() [m/s^2].
+  double stop_accel_m_per_s2 = 1.2;
+  /// If the controller has not started the program this long after it was sent and the arm is
+  /// not at the target, the move fails (program rejected: not in remote control, syntax) [s].
+  double program_start_timeout_s = 2.0;
+};
+
+/// See file comment. moveTo and stop may be called from different threads (stop interrupts a
+/// move, which then fails with RobotStopError).
+class UrRobot final : public Robot {
+ public:
+  /// Connects the RTDE stream (throws as RtdeClient::connect). The dashboard connects on first
+  /// use; URScript opens one connection per program.
+  explicit UrRobot(UrRobotOptions options);
+  ~UrRobot() override;
+
+  /// Reported tooltip pose base_T_tool [mm] from the newest RTDE sample (waits up to
+  /// io_timeout for the first one). ConnectionError when the stream is lost.
+  Eigen::Isometry3d pose() override;
+  /// Send `movel` and block until the RTDE stream shows the program ended, the tool at rest and
+  /// the pose within tolerance of the target. Effective deadline: the smaller of `timeout` and
+  /// 1.5 x the trapezoidal motion time + 2 s (program start and settling). Throws
+  /// RobotStopError (protective stop, safeguard stop, e-stop, robot not running, move ended
+  /// short of the target, stop()), ConnectionError (stream lost), TimeoutError (deadline; the
+  /// arm is then stopped), InvalidArgument (non-finite target or limits).
+  void moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
+              std::chrono::milliseconds timeout) override;
+  /// Send `stopl`. Never throws (a failure to send is recorded in lastStopError()).
+  void stop() noexcept override;
+  /// From the newest RTDE sample: Disconnected (no stream), EmergencyStop, ProtectiveStop
+  /// (protective or safeguard stop), Moving (program running or tool moving), else Ready.
+  RobotState state() override;
+  /// "UR at 192.0.2.10".
+  std::string name() const override;
+
+  /// Drop every connection and redo the whole RTDE setup (negotiation, recipe, start).
+  void reconnect();
+  /// The RTDE client (stream statistics, raw samples).
+  RtdeClient& rtde() { return rtde_; }
+  /// The dashboard client (robot mode, safety status, remote control, unlock).
+  DashboardClient& dashboard() { return dashboard_; }
+  /// Dashboard "unlock protective stop": only when the user asked for it.
+  void unlockProtectiveStop() { dashboard_.unlockProtectiveStop(); }
+  /// Dashboard "is in remote control".
+  bool isInRemoteControl() { return dashboard_.isInRemoteControl(); }
+  /// Why the last stop() could not be sent, if it could not.
+  std::optional<std::string> lastStopError() const;
+
+ private:
+  RtdeSample sampleOrThrow();
+  UrRobotOptions options_;
+  RtdeClient rtde_;
+  DashboardClient dashboard_;
+  ScriptClient script_;
+  struct StopState;
+  std::unique_ptr<StopState> stop_;
+};
+
+/// Seconds a linear move takes under a trapezoidal profile (SIM.md): d >= v^2/a:
+/// d/v + v/a, else 2 sqrt(d/a). Units consistent (mm, mm/s, mm/s^2 or rad, rad/s, rad/s^2).
+double trapezoidDurationS(double distance, double speed, double accel);
+
+}  // namespace aecal::ur

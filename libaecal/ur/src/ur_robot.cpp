@@ -1,0 +1,302 @@
+#include "aecal/ur/ur_robot.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <iomanip>
+#include <mutex>
+#include <sstream>
+
+#include "aecal/core/error.hpp"
+#include "aecal/ur/detail/ur_pose_compat.hpp"
+#include "aecal/ur/errors.hpp"
+
+namespace aecal::ur {
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+
+constexpr std::uint32_t kStopBits =
+    rtde::safety_bit::kProtectiveStopped | rtde::safety_bit::kSafeguardStopped |
+    rtde::safety_bit::kSystemEmergencyStopped | rtde::safety_bit::kRobotEmergencyStopped |
+    rtde::safety_bit::kEmergencyStopped | rtde::safety_bit::kViolation | rtde::safety_bit::kFault;
+constexpr std::uint32_t kEStopBits = rtde::safety_bit::kSystemEmergencyStopped |
+                                     rtde::safety_bit::kRobotEmergencyStopped |
+                                     rtde::safety_bit::kEmergencyStopped;
+
+std::string fixed(double x, int decimals) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(decimals) << x;
+  return s.str();
+}
+
+std::string point(const Eigen::Vector3d& p) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << "(" << p.x() << ", " << p.y() << ", " << p.z()
+    << ") mm";
+  return s.str();
+}
+
+Eigen::Matrix<double, 6, 1> toVector(const std::array<double, 6>& a) {
+  Eigen::Matrix<double, 6, 1> v;
+  for (int i = 0; i < 6; ++i) v[i] = a[static_cast<std::size_t>(i)];
+  return v;
+}
+
+double rotationAngle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle();
+}
+
+/// Safety stop bits of a sample, from safety_status_bits or, without it, from safety_mode.
+std::uint32_t stopBits(const RtdeSample& s) {
+  if (s.safety_status_bits) return *s.safety_status_bits & kStopBits;
+  if (!s.safety_mode) return 0;
+  switch (*s.safety_mode) {
+    case rtde::safety_mode::kProtectiveStop:
+      return rtde::safety_bit::kProtectiveStopped;
+    case rtde::safety_mode::kSafeguardStop:
+      return rtde::safety_bit::kSafeguardStopped;
+    case rtde::safety_mode::kSystemEmergencyStop:
+      return rtde::safety_bit::kSystemEmergencyStopped;
+    case rtde::safety_mode::kRobotEmergencyStop:
+      return rtde::safety_bit::kRobotEmergencyStopped;
+    case rtde::safety_mode::kViolation:
+      return rtde::safety_bit::kViolation;
+    case rtde::safety_mode::kFault:
+      return rtde::safety_bit::kFault;
+    default:
+      return 0;
+  }
+}
+
+std::string describeStop(std::uint32_t bits) {
+  if (bits & kEStopBits) {
+    return "emergency stop (safety_status_bits 0x" + [&] {
+      std::ostringstream s;
+      s << std::hex << bits;
+      return s.str();
+    }() + "); release the e-stop button, then reset the robot on the pendant";
+  }
+  if (bits & rtde::safety_bit::kProtectiveStopped) {
+    return "protective stop; inspect its cause (collision, limit), then unlock it on the pendant "
+           "or with the dashboard command 'unlock protective stop'";
+  }
+  if (bits & rtde::safety_bit::kSafeguardStopped) {
+    return "safeguard stop (a safety input is open); close the safeguard, then resume";
+  }
+  return "safety violation or fault; see the pendant's log and restart the safety system";
+}
+
+}  // namespace
+
+double trapezoidDurationS(double distance, double speed, double accel) {
+  if (!(distance > 0)) return 0.0;
+  if (distance >= speed * speed / accel) return distance / speed + speed / accel;
+  return 2.0 * std::sqrt(distance / accel);
+}
+
+struct UrRobot::StopState {
+  std::atomic<std::uint64_t> stops{0};
+  mutable std::mutex m;
+  std::optional<std::string> last_error;
+};
+
+UrRobot::UrRobot(UrRobotOptions options)
+    : options_(std::move(options)),
+      rtde_([&] {
+        RtdeClientOptions o;
+        o.host = options_.host;
+        o.port = options_.rtde_port;
+        o.frequency_hz = options_.rtde_frequency_hz;
+        o.request_timeout = options_.io_timeout;
+        return o;
+      }()),
+      dashboard_(DashboardOptions{options_.host, options_.dashboard_port, options_.io_timeout}),
+      script_(options_.host, options_.secondary_port, options_.io_timeout),
+      stop_(std::make_unique<StopState>()) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0; };
+  if (!positive(options_.position_tolerance_mm) || !positive(options_.rotation_tolerance_rad) ||
+      !positive(options_.settled_speed_mm_per_s) ||
+      !positive(options_.settled_angular_speed_rad_per_s) ||
+      !positive(options_.stop_accel_m_per_s2) || !positive(options_.program_start_timeout_s)) {
+    throw InvalidArgument(
+        "UrRobotOptions: tolerances, settled speeds, stop_accel_m_per_s2 and "
+        "program_start_timeout_s must be finite and > 0");
+  }
+  rtde_.connect();
+}
+
+UrRobot::~UrRobot() = default;
+
+std::string UrRobot::name() const { return "UR at " + options_.host; }
+
+RtdeSample UrRobot::sampleOrThrow() {
+  if (!rtde_.connected()) {
+    throw ConnectionError(name() + ": " + rtde_.lastError().value_or("RTDE stream not connected") +
+                          "");
+  }
+  if (auto s = rtde_.latest()) return *s;
+  return rtde_.waitForNext(0, options_.io_timeout);
+}
+
+Eigen::Isometry3d UrRobot::pose() {
+  const RtdeSample s = sampleOrThrow();
+  if (!s.actual_tcp_pose) {
+    throw InvalidArgument(name() + ": the RTDE recipe has no actual_TCP_pose");
+  }
+  return fromUrPose(toVector(*s.actual_tcp_pose));
+}
+
+RobotState UrRobot::state() {
+  if (!rtde_.connected()) return RobotState::Disconnected;
+  const auto s = rtde_.latest();
+  if (!s) return RobotState::Disconnected;
+  const std::uint32_t bits = stopBits(*s);
+  if (bits & kEStopBits) return RobotState::EmergencyStop;
+  if (bits) return RobotState::ProtectiveStop;
+  const bool playing = s->runtime_state && *s->runtime_state == rtde::runtime_state::kPlaying;
+  const bool moving =
+      s->actual_tcp_speed &&
+      toVector(*s->actual_tcp_speed).head<3>().norm() * 1000.0 > options_.settled_speed_mm_per_s;
+  return playing || moving ? RobotState::Moving : RobotState::Ready;
+}
+
+void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
+                     std::chrono::milliseconds timeout) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0; };
+  if (!positive(limits.speed_mm_per_s) || !positive(limits.accel_mm_per_s2) ||
+      !positive(limits.angular_speed_rad_per_s)) {
+    throw InvalidArgument(name() + ": move limits must be finite and > 0 (speed " +
+                          std::to_string(limits.speed_mm_per_s) + " mm/s, accel " +
+                          std::to_string(limits.accel_mm_per_s2) + " mm/s^2, angular speed " +
+                          std::to_string(limits.angular_speed_rad_per_s) + " rad/s)");
+  }
+  if (!base_T_tool.matrix().allFinite()) {
+    throw InvalidArgument(name() + ": move target has non-finite entries");
+  }
+  const std::uint64_t stops_at_start = stop_->stops.load();
+  const RtdeSample s0 = sampleOrThrow();
+  if (const auto bits = stopBits(s0)) {
+    throw RobotStopError(name() + " cannot move: " + describeStop(bits));
+  }
+  if (s0.robot_mode && *s0.robot_mode != rtde::robot_mode::kRunning) {
+    throw RobotStopError(name() + " cannot move: robot mode is " +
+                         dashboard::robotModeName(*s0.robot_mode) +
+                         "; power on and release the brakes on the pendant");
+  }
+  if (!s0.actual_tcp_pose)
+    throw InvalidArgument(name() + ": the RTDE recipe has no actual_TCP_pose");
+  const Eigen::Isometry3d start = fromUrPose(toVector(*s0.actual_tcp_pose));
+
+  // Plan a and v in UR units. movel takes one speed: for a pure rotation UR reads it as
+  // rad/s; otherwise the linear cruise speed is lowered so the rotation's cruise rate stays
+  // within limits.angular_speed_rad_per_s (both parts share one profile).
+  const double d_mm = (base_T_tool.translation() - start.translation()).norm();
+  const double angle = rotationAngle(start.linear(), base_T_tool.linear());
+  const double omega = limits.angular_speed_rad_per_s;
+  const double angular_accel = omega * limits.accel_mm_per_s2 / limits.speed_mm_per_s;
+  double v, a, motion_s;
+  if (d_mm < 1e-3 && angle > 1e-9) {
+    v = omega;
+    a = angular_accel;
+    motion_s = trapezoidDurationS(angle, omega, angular_accel);
+  } else {
+    double v_mm = limits.speed_mm_per_s;
+    if (angle > 1e-9) v_mm = std::min(v_mm, d_mm * omega / angle);
+    v = v_mm / 1000.0;
+    a = limits.accel_mm_per_s2 / 1000.0;
+    motion_s = std::max(trapezoidDurationS(d_mm, v_mm, limits.accel_mm_per_s2),
+                        trapezoidDurationS(angle, omega, angular_accel));
+  }
+  // Clamp to what the script formatter accepts (and a UR can do).
+  v = std::min(v, 3.0);
+  a = std::min(a, 20.0);
+  const double derived_s = 1.5 * motion_s + 2.0;
+  const double timeout_s = std::min(static_cast<double>(timeout.count()) / 1000.0, derived_s);
+
+  const std::string program = urscript::movelProgram(toUrPose(base_T_tool), a, v);
+  const auto t_send = SteadyClock::now();
+  script_.send(program);
+
+  bool seen_running = false;
+  std::uint64_t seq = s0.sequence;
+  while (true) {
+    const double elapsed_s = std::chrono::duration<double>(SteadyClock::now() - t_send).count();
+    const double left_s = timeout_s - elapsed_s;
+    if (left_s <= 0) {
+      stop();
+      throw TimeoutError(name() + ": move to " + point(base_T_tool.translation()) +
+                         " not complete after " + fixed(timeout_s, 1) + " s (motion time " +
+                         fixed(motion_s, 1) + " s); the arm was stopped");
+    }
+    const RtdeSample s = rtde_.waitForNext(
+        seq, std::chrono::milliseconds(static_cast<std::int64_t>(std::ceil(left_s * 1000.0))));
+    seq = s.sequence;
+    if (const auto bits = stopBits(s)) {
+      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
+                           " aborted by " + describeStop(bits));
+    }
+    if (stop_->stops.load() != stops_at_start) {
+      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
+                           " interrupted by stop()");
+    }
+    if (!s.actual_tcp_pose) continue;
+    const Eigen::Isometry3d now = fromUrPose(toVector(*s.actual_tcp_pose));
+    const double err_mm = (now.translation() - base_T_tool.translation()).norm();
+    const double err_rad = rotationAngle(now.linear(), base_T_tool.linear());
+    double speed_mm = 0, speed_rad = 0;
+    if (s.actual_tcp_speed) {
+      const auto sp = toVector(*s.actual_tcp_speed);
+      speed_mm = sp.head<3>().norm() * 1000.0;
+      speed_rad = sp.tail<3>().norm();
+    }
+    const bool playing = s.runtime_state && *s.runtime_state == rtde::runtime_state::kPlaying;
+    const bool at_rest = speed_mm < options_.settled_speed_mm_per_s &&
+                         speed_rad < options_.settled_angular_speed_rad_per_s;
+    const bool on_target =
+        err_mm <= options_.position_tolerance_mm && err_rad <= options_.rotation_tolerance_rad;
+    if (playing || !at_rest) seen_running = true;
+    if (!playing && at_rest && on_target) return;
+    if (seen_running && !playing && at_rest && !on_target) {
+      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) + " ended " +
+                           fixed(err_mm, 2) + " mm / " +
+                           fixed(err_rad * 180.0 / 3.141592653589793, 2) +
+                           " deg from the target without a safety stop; the program was stopped "
+                           "or replaced (another program sent? stop()?)");
+    }
+    if (!seen_running && elapsed_s > options_.program_start_timeout_s) {
+      throw IoError(name() + ": the controller did not run the move program within " +
+                    fixed(options_.program_start_timeout_s, 1) +
+                    " s; check that the robot is in remote control mode (e-Series), that the "
+                    "secondary interface (port " +
+                    std::to_string(options_.secondary_port) +
+                    ") is enabled, and the pendant's log");
+    }
+  }
+}
+
+void UrRobot::stop() noexcept {
+  stop_->stops.fetch_add(1);
+  try {
+    script_.send(urscript::stoplProgram(options_.stop_accel_m_per_s2));
+    std::lock_guard lk(stop_->m);
+    stop_->last_error.reset();
+  } catch (const std::exception& e) {
+    try {
+      std::lock_guard lk(stop_->m);
+      stop_->last_error = e.what();
+    } catch (...) {
+    }
+  }
+}
+
+std::optional<std::string> UrRobot::lastStopError() const {
+  std::lock_guard lk(stop_->m);
+  return stop_->last_error;
+}
+
+void UrRobot::reconnect() {
+  dashboard_.disconnect();
+  rtde_.reconnect();
+}
+
+}  // namespace aecal::ur
