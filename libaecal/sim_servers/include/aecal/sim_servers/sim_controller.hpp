@@ -1,0 +1,121 @@
+#pragma once
+/// \file
+/// The simulated UR controller behind the loopback servers: an aecal::sim::World whose
+/// simulated time follows the wall clock (real time, or scaled by `time_scale`), a URScript
+/// program runner on top of SimRobot's non-blocking motion API, and the state every interface
+/// reports (RTDE outputs, dashboard replies). Thread-safe: the servers call it from their io
+/// thread, tests from theirs.
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aecal/sim/world.hpp"
+#include "aecal/sim_servers/urscript_subset.hpp"
+#include "aecal/ur/rtde_protocol.hpp"
+
+namespace aecal::sim_servers {
+
+struct SimControllerOptions {
+  /// Simulated seconds per wall-clock second (1 = real time; up to 100).
+  double time_scale = 1.0;
+  /// true: an e-Series controller (URControl 5.x, RTDE up to 500 Hz); false: CB3 (3.x, 125 Hz).
+  bool e_series = true;
+  /// Dashboard "is in remote control". When false the secondary interface ignores programs,
+  /// as a real e-Series in local mode does.
+  bool remote_control = true;
+  /// The dashboard refuses "unlock protective stop" this long after the stop [s of sim time]
+  /// (5 s on a real controller).
+  double unlock_delay_s = 5.0;
+};
+
+/// Controller state at one instant, in UR units (metres, rotation vectors, m/s, rad/s).
+struct ControllerSnapshot {
+  double t_s = 0.0;                          ///< simulated time since boot [s]
+  std::array<double, 6> actual_tcp_pose{};   ///< reported pose p[x,y,z,rx,ry,rz] [m, rad]
+  std::array<double, 6> target_tcp_pose{};   ///< commanded target [m, rad]
+  std::array<double, 6> actual_tcp_speed{};  ///< [m/s, rad/s]
+  /// Joint positions [rad]: the simulator has no kinematic model, so a fixed UR5 home
+  /// configuration is reported.
+  std::array<double, 6> actual_q{};
+  std::int32_t robot_mode = ur::rtde::robot_mode::kRunning;
+  std::int32_t safety_mode = ur::rtde::safety_mode::kNormal;
+  std::uint32_t safety_status_bits = ur::rtde::safety_bit::kNormalMode;
+  std::uint32_t runtime_state = ur::rtde::runtime_state::kStopped;
+  /// The World's ConnectionLoss fault is active: servers drop their clients.
+  bool connection_lost = false;
+};
+
+/// See file comment.
+class SimController {
+ public:
+  /// Owns a World built from `config`.
+  SimController(sim::SimConfig config, SimControllerOptions options);
+  SimController(const SimController&) = delete;
+  SimController& operator=(const SimController&) = delete;
+
+  /// Advance the world to the current wall time and report its state.
+  ControllerSnapshot snapshot();
+  /// Advance to the simulated time `t_s` if it lies ahead (never backwards) and report.
+  ControllerSnapshot snapshotAt(double t_s);
+  /// Simulated time that corresponds to the wall-clock instant `t` [s since boot].
+  double simTimeAt(std::chrono::steady_clock::time_point t) const;
+  /// Wall-clock instant of simulated time `t_s`.
+  std::chrono::steady_clock::time_point wallTimeOf(double t_s) const;
+
+  /// Run a URScript program received on the secondary interface: parse it (the subset of
+  /// urscript_subset.hpp), stop what runs, queue its statements. Returns false (and records
+  /// the reason in lastScriptError()) for a parse error or when not in remote control.
+  bool runProgram(const std::string& text);
+  std::optional<std::string> lastScriptError() const;
+  /// Programs accepted / rejected so far.
+  std::uint64_t programsAccepted() const;
+  std::uint64_t programsRejected() const;
+
+  /// Protective stop now (as if the arm collided).
+  void protectiveStop();
+  /// Protective stop when simulated time reaches `t_s`.
+  void scheduleProtectiveStop(double t_s);
+  /// Dashboard reply to "unlock protective stop".
+  std::string unlockProtectiveStop();
+  /// Dashboard command -> reply line (without '\n'). Unknown commands get "could not
+  /// understand: '<cmd>'" as on a real controller.
+  std::string dashboardCommand(const std::string& command);
+
+  /// Highest RTDE frequency [Hz] (500 e-Series, 125 CB3) and the URControl version reported.
+  double maxFrequencyHz() const;
+  ur::rtde::ControllerVersion controllerVersion() const;
+  const SimControllerOptions& options() const { return options_; }
+
+  /// The world (lock worldMutex() while using it from another thread than the servers').
+  sim::World& world() { return *world_; }
+  std::recursive_mutex& worldMutex() { return m_; }
+
+ private:
+  void advanceLocked(double t_s);
+  void stepProgramLocked();
+  ControllerSnapshot snapshotLocked();
+
+  SimControllerOptions options_;
+  std::unique_ptr<sim::World> world_;
+  mutable std::recursive_mutex m_;
+  std::chrono::steady_clock::time_point boot_;
+  std::deque<ScriptCommand> program_;
+  bool program_running_ = false;
+  double sleep_until_s_ = -1.0;
+  std::optional<double> protective_stop_at_s_;
+  std::optional<double> protective_stop_since_s_;
+  std::optional<std::string> last_script_error_;
+  std::uint64_t accepted_ = 0, rejected_ = 0;
+  Eigen::Isometry3d last_pose_ = Eigen::Isometry3d::Identity();
+  double last_pose_t_s_ = -1.0;
+  std::array<double, 3> angular_speed_{};
+};
+
+}  // namespace aecal::sim_servers

@@ -1,0 +1,82 @@
+#pragma once
+/// \file
+/// The three UR controller interfaces of a SimController, served on 127.0.0.1 from one
+/// background io thread:
+///
+/// - RTDE (real port 30004): protocol versions 1 and 2, the exact type strings of the UR RTDE
+///   guide, NOT_FOUND / IN_USE answered with recipe id 0, start / pause / start again in one
+///   session, timestamps counting simulated time from the controller's boot, recipe ids per
+///   connection, data packages on a fixed schedule (late timer ticks are caught up, so the
+///   stream has no gaps), clients that stop reading are dropped as a real controller does.
+/// - Secondary interface (30002): URScript programs of the subset in urscript_subset.hpp, either
+///   one `def ... end` program or bare statement lines. (The real interface also streams robot
+///   state packages to its clients; the simulator sends none.)
+/// - Dashboard server (29999): the greeting, then one reply line per command line.
+///
+/// Port 0 asks the OS for a free port; the chosen ports are readable afterwards.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aecal/sim_servers/sim_controller.hpp"
+
+namespace aecal::sim_servers {
+
+struct UrServersOptions {
+  /// Address to bind. The simulator is for loopback use; binding elsewhere exposes a robot
+  /// simulator to the network.
+  std::string bind_address = "127.0.0.1";
+  std::uint16_t rtde_port = 0;       ///< 0 = free port
+  std::uint16_t secondary_port = 0;  ///< 0 = free port
+  std::uint16_t dashboard_port = 0;  ///< 0 = free port
+  /// Fault injection: output names answered IN_USE (as if another client owned them).
+  std::vector<std::string> rtde_in_use_outputs;
+  /// Fault injection: close every RTDE connection when simulated time reaches this [s].
+  std::optional<double> drop_rtde_at_s;
+  /// A client that lets this many data packages queue up unread is dropped.
+  std::size_t max_queued_packages = 2000;
+};
+
+/// Counters of the RTDE server since construction.
+struct RtdeServerStats {
+  std::uint64_t connections = 0;         ///< accepted connections
+  std::uint64_t data_packages = 0;       ///< data packages sent
+  std::uint64_t dropped_clients = 0;     ///< connections closed by fault injection or slowness
+  std::uint64_t skipped_cycles = 0;      ///< cycles skipped because the server fell > 1 s behind
+  std::uint64_t malformed_requests = 0;  ///< connections closed for a malformed package
+};
+
+/// See file comment. Construction binds and starts serving; destruction stops.
+class UrServers {
+ public:
+  UrServers(SimController& controller, UrServersOptions options = {});
+  UrServers(const UrServers&) = delete;
+  UrServers& operator=(const UrServers&) = delete;
+  ~UrServers();
+
+  std::uint16_t rtdePort() const;
+  std::uint16_t secondaryPort() const;
+  std::uint16_t dashboardPort() const;
+
+  /// Fault injection: close every RTDE connection now (the "controller drops the client").
+  void dropRtdeClients();
+  /// Fault injection: send `bytes` verbatim to every streaming RTDE client (e.g. a package
+  /// whose size field is 2, or one of 60000 bytes).
+  void injectRtdeBytes(std::vector<std::uint8_t> bytes);
+  /// Number of RTDE connections currently open.
+  std::size_t rtdeClients() const;
+  RtdeServerStats rtdeStats() const;
+
+  /// Stop serving and join the io thread (idempotent).
+  void stop();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace aecal::sim_servers
