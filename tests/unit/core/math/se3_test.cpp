@@ -330,3 +330,41 @@ TEST_CASE("adjoint: T exp(xi) T^-1 = exp(Ad_T xi)", "[se3]") {
   CHECK(maxAbs(aecal::se3::adjoint(Eigen::Isometry3d(A.inverse())) * aecal::se3::adjoint(A) -
                Matrix6d::Identity()) <= 1e4 * kEps);
 }
+
+TEST_CASE("the series coefficients match long-double closed forms on both sides of the switch",
+          "[se3]") {
+  // Reference: the closed forms in long double (eps_ld = 1.1e-19). A coefficient whose
+  // numerator cancels to O(theta^m) carries an absolute error ~eps / theta^(m-1)... divided by
+  // the theta it is normalised with, i.e. ~eps / theta^p with p = 0 (a, b), 2 (c, d, e),
+  // 4 (f). Below the switch the double side is the series (error ~4 eps |coef|, truncation
+  // < 3e-18 relative); above, the double closed form carries the same ~eps / theta^p.
+  // These tolerances are tight enough to catch a wrong theta^6 series coefficient at 0.1 rad
+  // (a 10 % error there moves f by ~1e-14, e by ~3e-14).
+  using LD = long double;
+  constexpr double kEpsLd = static_cast<double>(std::numeric_limits<LD>::epsilon());
+  const double ts = aecal::kSeriesSwitchRad;
+  const std::vector<double> angles = {
+      0.02, 0.05, 0.08, std::nextafter(ts, 0.0), ts, std::nextafter(ts, 1.0), 0.2, 1.0, 2.0, 3.0};
+  for (double theta : angles) {
+    const LD t = theta, s = std::sin(t), c = std::cos(t), h = t / 2;
+    const LD omc = 2 * std::sin(h) * std::sin(h);
+    const LD ref[6] = {s / t,
+                       omc / (t * t),
+                       (t - s) / (t * t * t),
+                       (1 - h * std::cos(h) / std::sin(h)) / (t * t),
+                       (t * t - 2 * omc) / (2 * t * t * t * t),
+                       (2 * t - 3 * s + t * c) / (2 * t * t * t * t * t)};
+    const int p[6] = {0, 0, 2, 2, 2, 4};
+    const auto k = aecal::detail::angleCoefficients<double>(theta * theta);
+    const double got[6] = {k.a, k.b, k.c, k.d, k.e, k.f};
+    const bool series = theta * theta < ts * ts;
+    for (int i = 0; i < 6; ++i) {
+      const double cancel = std::pow(theta, -p[i]);
+      const double r = static_cast<double>(ref[i]);
+      const double tol = 4 * kEpsLd * cancel + 4 * kEps * (series ? std::abs(r) : cancel);
+      INFO("theta = " << theta << ", coefficient "
+                      << "abcdef"[i]);
+      CHECK(std::abs(got[i] - r) <= tol);
+    }
+  }
+}
