@@ -300,7 +300,12 @@ TEST_CASE("the simulated board's unplug fault unplugs the pty; its return replug
     FAIL("the unplug was reported as a timeout");
   } catch (const IoError&) {
   }
-  CHECK(readings_before == 19);  // frames 1..19 (frame 0 dropped on open)
+  // Frames 1..19 were written (frame 0 is dropped on open). A hang-up discards what the reader
+  // had not read yet (Linux flushes a hung-up tty's input, as a pulled USB adapter loses what
+  // the driver had not delivered), so a reader that fell behind on a loaded machine sees fewer;
+  // never more, which would mean a reading from an unplugged board.
+  CHECK(readings_before <= 19);
+  CHECK(server.stats().lines_written >= 20);
   REQUIRE(reopenWithin(reader, 3000ms));
   reader.read(kArrives);
   server.stop();
