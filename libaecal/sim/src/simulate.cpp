@@ -83,10 +83,20 @@ Dataset simulateDataset(World& world, const Protocol& protocol, const SimulateOp
     const Eigen::Isometry3d base_T_tool = world.toolPoseSeeing(p_desired, base_R_image);
     robot.moveTo(base_T_tool, robot.defaultLimits(), options.move_timeout);
 
+    // Readings whose fields are out of range (a garbled line) are discarded and read again, as
+    // a collection would; a garbled line that happens to look valid is kept: an outlier.
     AeReading best;
-    for (int k = 0; k < options.readings_per_observation; ++k) {
+    int valid = 0;
+    for (int attempt = 0; valid < options.readings_per_observation; ++attempt) {
+      if (attempt >= 10 * options.readings_per_observation) {
+        throw IoError(fmt::format(
+            "sim AE: {} readings in a row out of range at target '{}'; the line is garbled",
+            attempt, target.label));
+      }
       const AeReading r = ae.read(options.read_timeout);
-      if (k == 0 || r.tc > best.tc) best = r;
+      if (r.ntotal <= 0 || r.es < 1 || r.es > r.ntotal || r.dly_samples < 0) continue;
+      if (valid == 0 || r.tc > best.tc) best = r;
+      ++valid;
     }
     if (best.tc <= 0) {
       if (report) {

@@ -90,3 +90,16 @@ TEST_CASE("simulateDataset is deterministic for a seed", "[sim][simulate][determ
     CHECK(da.observations[i].p_image == db.observations[i].p_image);
   }
 }
+
+TEST_CASE("garbled readings with fields out of range are re-read", "[sim][simulate]") {
+  SimConfig c;
+  c.faults.push_back(Fault::byCount(FaultKind::GarbageReading, 3, 12));
+  World world(c);
+  const Dataset d = simulateDataset(world, quickProtocol());
+  CHECK(d.observations.size() == 14);
+  for (const Observation& ob : d.observations) {
+    REQUIRE(ob.reading.has_value());
+    CHECK(ob.reading->es >= 1);
+    CHECK(ob.reading->es <= 128);
+  }
+}

@@ -22,7 +22,9 @@ struct SimulateOptions {
   /// Error of the AE's image position (x, z) against the protocol's target [mm, 1 sigma]: the
   /// planner works with an estimated X.
   double placement_error_mm = 0.3;
-  /// Readings per observation; the recorded reading is the one with the highest TC.
+  /// Valid readings per observation; the recorded one is that with the highest TC. Readings
+  /// with fields out of range (ES outside [1, ntotal], DLY < 0: a garbled line) are discarded
+  /// and read again (IoError after 10x this many attempts).
   int readings_per_observation = 3;
   std::chrono::milliseconds move_timeout{120000};
   std::chrono::milliseconds read_timeout{2000};

@@ -1,0 +1,192 @@
+// aecal simulate: a data set from the simulated world (aecal::sim), the way a collection would
+// see it: poses chosen by a protocol, AE readings from the physics, points localised with the
+// assumed speed of sound, and the ground truth (X_true, P, true SOS) in the sidecar.
+// The model and its parameters: docs/simulator.md.
+//
+// Built only when aecal::sim and aecal::io are part of the build (partial builds with
+// -DAECAL_MODULES leave the command out instead of failing).
+#if __has_include("aecal/sim/sim.hpp") && __has_include("aecal/io/io.hpp")
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include <fmt/core.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "aecal/core/error.hpp"
+#include "aecal/core/protocol.hpp"
+#include "aecal/io/io.hpp"
+#include "aecal/sim/sim.hpp"
+#include "commands.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimulateArgs {
+  std::string protocol;
+  std::optional<std::uint64_t> seed;
+  std::string config;
+  std::string output = "data.csv";
+  int remounts = 0;
+  aecal::sim::SimulateOptions options;
+  bool print_config = false;
+};
+
+/// 1-based line and column of byte `offset` in `text`.
+std::pair<std::size_t, std::size_t> lineColumn(const std::string& text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < std::min(offset, text.size()); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+aecal::sim::SimConfig readConfig(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw aecal::IoError(
+        fmt::format("cannot open simulator config '{}'; check the path (--config)", file));
+  }
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    const auto [line, column] = lineColumn(text, e.byte == 0 ? 0 : e.byte - 1);
+    throw aecal::ParseError(file, line, column, std::string("invalid JSON: ") + e.what());
+  }
+  try {
+    return j.get<aecal::sim::SimConfig>();
+  } catch (const aecal::InvalidArgument& e) {
+    throw aecal::InvalidArgument(fmt::format("{}: {}", file, e.what()));
+  }
+}
+
+aecal::Protocol resolveProtocol(const std::string& name_or_file) {
+  if (auto named = aecal::namedProtocol(name_or_file)) return *named;
+  if (!fs::exists(name_or_file)) {
+    throw aecal::InvalidArgument(fmt::format(
+        "--protocol '{}' is neither a named protocol (quick, full) nor an existing file",
+        name_or_file));
+  }
+  return aecal::io::readProtocol(name_or_file);
+}
+
+std::string fmtVector(const Eigen::Vector3d& v) {
+  return fmt::format("({:.3f}, {:.3f}, {:.3f})", v.x(), v.y(), v.z());
+}
+
+void runSimulate(const SimulateArgs& a, const std::string& command_line) {
+  aecal::sim::SimConfig config = a.config.empty() ? aecal::sim::SimConfig{} : readConfig(a.config);
+  if (a.seed) config.seed = *a.seed;
+  if (a.print_config) {
+    fmt::print("{}\n", nlohmann::json(config).dump(2));
+    return;
+  }
+  const aecal::Protocol protocol = resolveProtocol(a.protocol);
+  aecal::sim::World world(config);
+  for (int i = 0; i < a.remounts; ++i) world.remount();
+  aecal::sim::SimulateReport report;
+  aecal::Dataset data = aecal::sim::simulateDataset(world, protocol, a.options, &report);
+  data.provenance = command_line;
+  aecal::io::writeDataset(data, a.output);
+
+  const Eigen::Isometry3d X = world.trueToolTImage();
+  const Eigen::AngleAxisd aa(X.linear());
+  fmt::print("aecal simulate: {} observations from protocol '{}' ({} targets), seed {}\n",
+             data.observations.size(), protocol.name, protocol.targets.size(), config.seed);
+  fmt::print("  wrote          {}\n", a.output);
+  fmt::print("  simulated time {:.1f} s ({:.1f} s per recorded point)\n", report.simulated_time_s,
+             data.observations.empty()
+                 ? 0.0
+                 : report.simulated_time_s / static_cast<double>(data.observations.size()));
+  fmt::print("  truth X        t = {} mm, rotation {:.3f} deg about {}\n",
+             fmtVector(X.translation()), aa.angle() * 180.0 / M_PI, fmtVector(aa.axis()));
+  fmt::print("  truth P        {} mm\n", fmtVector(world.trueAeBase()));
+  fmt::print("  SOS            true {:.2f} m/s (water {:.1f} C), assumed {:.2f} m/s\n",
+             world.sosTrueMPerS(), config.water.temperature_c, world.sosAssumedMPerS());
+  for (const auto& s : report.skipped) fmt::print(stderr, "aecal simulate: skipped {}\n", s);
+}
+
+std::string defaultsFooter() {
+  std::string text =
+      "Simulator parameters (JSON keys for --config, defaults; docs/simulator.md):\n";
+  for (const auto& row : aecal::sim::parameterTable()) {
+    text += fmt::format("  {:<30} {:<22} {}\n", row.key, row.value, row.description);
+  }
+  text +=
+      "  faults                         []                     list of {kind, trigger, first, "
+      "count, start_s, duration_s, at_fraction, slow_factor}\n"
+      "A config file is a JSON object with any of these keys, nested by group, e.g.\n"
+      "  {\"water\": {\"temperature_c\": 24}, \"ae\": {\"P_base\": [400, -150, 50]}}\n"
+      "Unknown keys are an error.\n"
+      "Examples:\n"
+      "  aecal simulate --protocol quick --seed 7 -o quick.csv\n"
+      "  aecal simulate --protocol full --seed 1 --config sim.json -o full.json\n"
+      "  aecal simulate --protocol my_protocol.json --seed 3 --remounts 1 -o after_remount.csv\n"
+      "Exit status: 0 on success, 1 if a file cannot be read or written or a parameter is out\n"
+      "of range (the message names it).";
+  return text;
+}
+
+[[maybe_unused]] const bool registered = aecal::cli::registerCommand(
+    {"simulate", 30, [](CLI::App& app) {
+       auto args = std::make_shared<SimulateArgs>();
+       CLI::App* sub = app.add_subcommand(
+           "simulate",
+           "Generate a data set in the simulated world (UR5, water tank, AE, linear probe) the "
+           "way\na collection would see it, with the ground truth in the sidecar.");
+       sub->add_option("--protocol", args->protocol,
+                       "Named protocol (quick: paper's 14 points, full: 40 points) or a protocol "
+                       "JSON file (required unless --print-config)");
+       sub->add_option("--seed", args->seed,
+                       "Seed of the world's random generator (overrides the config's seed; "
+                       "default 1)");
+       sub->add_option("--config", args->config,
+                       "Simulator parameters, JSON (keys below); unset keys keep their defaults");
+       sub->add_option("-o,--output", args->output,
+                       "Data set to write: .csv (+ .meta.json sidecar) or .json")
+           ->capture_default_str();
+       sub->add_option("--remounts", args->remounts,
+                       "Remount the probe this many times before collecting (paper Exp. I)")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str();
+       sub->add_option("--midplane-residual-mm", args->options.midplane_residual_mm,
+                       "Elevational offset left after mid-plane alignment [mm, 1 sigma]")
+           ->capture_default_str();
+       sub->add_option("--placement-error-mm", args->options.placement_error_mm,
+                       "Error of the AE's image position against the target [mm, 1 sigma]")
+           ->capture_default_str();
+       sub->add_option("--readings", args->options.readings_per_observation,
+                       "Readings per observation; the one with the highest TC is recorded")
+           ->capture_default_str();
+       sub->add_flag("--print-config", args->print_config,
+                     "Print the full configuration (defaults + --config + --seed) as JSON and "
+                     "exit");
+       sub->footer(defaultsFooter());
+       sub->callback([args] {
+         if (args->protocol.empty() && !args->print_config) throw CLI::RequiredError("--protocol");
+         std::string line = "aecal simulate --protocol " + args->protocol;
+         if (args->seed) line += " --seed " + std::to_string(*args->seed);
+         if (!args->config.empty()) line += " --config " + args->config;
+         if (args->remounts > 0) line += " --remounts " + std::to_string(args->remounts);
+         runSimulate(*args, line);
+       });
+     }});
+
+}  // namespace
+
+#endif
