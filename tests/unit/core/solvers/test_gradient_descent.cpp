@@ -89,7 +89,7 @@ TEST_CASE("GD from identity fails or crawls on a 14-point data set; closed form 
     const auto cf = aecal::solveClosedForm(d.observations);
     REQUIRE(cf.summary.converged);
     // 0.1 mm noise on 14 points at ~20 mm lever arms: ~0.1 / (sqrt(14) * 20) rad ~ 0.08 deg
-    // per axis; 1 deg is > 10 sigma.
+    // per axis, ~0.14 deg RMS for the angle; 1 deg is ~7 sigma (measured 0.04-0.34 deg).
     CHECK(rotationErrorDeg(cf.tool_T_image, d.truth->tool_T_image) < 1.0);
 
     const auto gd = aecal::solveGradientDescent(d.observations, Eigen::Isometry3d::Identity());
