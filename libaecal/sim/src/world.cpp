@@ -232,6 +232,10 @@ struct WorldState {
     ReadingTruth truth;
     truth.t_s = now;
     truth.base_T_tool_true = base_T_tool;
+    truth.tool_T_image_true = X_true;
+    truth.P_base = P;
+    truth.sos_true_m_per_s = sos_true;
+    truth.sos_assumed_m_per_s = cfg.probe.sos_m_per_s;
     const Eigen::Isometry3d base_T_image = base_T_tool * X_true;
     truth.p_image_true = base_T_image.inverse() * P;
     truth.nearest_element = nearestElement(probe, truth.p_image_true);

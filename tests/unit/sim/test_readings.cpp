@@ -44,6 +44,10 @@ TEST_CASE("a mid-plane reading localises to the true point within the quantisati
     REQUIRE(truth.has_value());
     CHECK((truth->p_image_true - p).norm() < 1e-9);
     CHECK(truth->fault.empty());
+    CHECK(truth->tool_T_image_true.isApprox(world.trueToolTImage()));
+    CHECK(truth->P_base == world.trueAeBase());
+    CHECK(truth->sos_true_m_per_s == c.probe.sos_m_per_s);
+    CHECK(truth->sos_assumed_m_per_s == c.probe.sos_m_per_s);
   }
 }
 

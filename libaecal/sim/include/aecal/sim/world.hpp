@@ -46,6 +46,11 @@ struct ReadingTruth {
   double elevational_sigma_mm = 0.0;  ///< beam width sigma(z) at the AE's depth [mm]
   double tc_expected = 0.0;           ///< TC before counting noise and threshold [counts]
   std::string fault;                  ///< "" for a clean reading, "garbage" or "stuck"
+  /// X_true at the time of the reading (changes with World::remount()).
+  Eigen::Isometry3d tool_T_image_true = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d P_base = Eigen::Vector3d::Zero();  ///< the AE in the base [mm]
+  double sos_true_m_per_s = 0.0;                     ///< speed of sound of the water [m/s]
+  double sos_assumed_m_per_s = 0.0;  ///< speed of sound the localisation assumes [m/s]
 };
 
 /// The tooltip poses a user would teach (paper, "Robot motion's definition") and the probe
