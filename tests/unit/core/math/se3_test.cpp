@@ -50,6 +50,12 @@ Eigen::Vector3d randomUnit(std::mt19937_64& rng) {
   return v.normalized();
 }
 
+// Uniformly random rotation from a seeded generator (normalised Gaussian quaternion).
+Eigen::Matrix3d randomRotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
+}
+
 // Rotation vectors: every special angle about random axes, plus uniformly random angles in
 // [0, max_angle).
 std::vector<Eigen::Vector3d> rotationVectors(std::uint64_t seed, double max_angle,
@@ -142,7 +148,7 @@ TEST_CASE("so3::exp(log(R)) = R for random rotations, including angle exactly pi
   std::mt19937_64 rng(3);
   std::vector<Eigen::Matrix3d> rotations;
   for (int i = 0; i < 300; ++i) {
-    rotations.push_back(Eigen::Quaterniond::UnitRandom().toRotationMatrix());
+    rotations.push_back(randomRotation(rng));
   }
   for (int i = 0; i < 20; ++i) {
     rotations.push_back(Eigen::AngleAxisd(kPi, randomUnit(rng)).toRotationMatrix());
@@ -221,7 +227,7 @@ TEST_CASE("se3::log(exp(xi)) = xi and exp(log(T)) = T", "[se3]") {
   std::uniform_real_distribution<double> u(-500.0, 500.0);
   for (int i = 0; i < 200; ++i) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    T.linear() = randomRotation(rng);
     T.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng));
     const Eigen::Isometry3d T_back = aecal::se3::exp(aecal::se3::log(T));
     CHECK(maxAbs(T_back.linear() - T.linear()) <= 32 * kEps);
@@ -314,7 +320,7 @@ TEST_CASE("adjoint: T exp(xi) T^-1 = exp(Ad_T xi)", "[se3]") {
   const auto xis = twists(13, 3.0, 100);
   for (const auto& xi : xis) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    T.linear() = randomRotation(rng);
     T.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng));
     const Eigen::Isometry3d lhs = T * aecal::se3::exp(xi) * T.inverse();
     const Eigen::Isometry3d rhs = aecal::se3::exp(aecal::se3::adjoint(T) * xi);

@@ -21,6 +21,12 @@ Eigen::Vector3d randomUnit(std::mt19937_64& rng) {
   return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
 }
 
+// Uniformly random rotation from a seeded generator (normalised Gaussian quaternion).
+Eigen::Matrix3d randomRotation(std::mt19937_64& rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
+}
+
 aecal::UrPose urPose(const Eigen::Vector3d& t_m, const Eigen::Vector3d& r) {
   aecal::UrPose p;
   p << t_m, r;
@@ -90,7 +96,7 @@ TEST_CASE("fromUrPose(toUrPose(T)) = T for any T, including angles at and around
   }
   for (int k = 0; k < 200; ++k) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    T.linear() = randomRotation(rng);
     T.translation() = Eigen::Vector3d(u(rng), u(rng), u(rng));
     poses.push_back(T);
   }
