@@ -326,7 +326,7 @@ void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_pa
   if (any_tags) csv += ",tags";
   csv += '\n';
   const auto num = [](double v) { return detail::formatDouble(v); };
-  json profiles = json::array();
+  detail::ojson profiles = detail::ojson::array();
   for (std::size_t i = 0; i < dataset.observations.size(); ++i) {
     const Observation& ob = dataset.observations[i];
     const Eigen::Matrix3d R = ob.base_T_tool.linear();
@@ -355,7 +355,7 @@ void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_pa
       profiles.push_back({{"observation", i}, {"profile", detail::tcProfileToJson(ob.tc_profile)}});
     }
   }
-  json side = {
+  detail::ojson side = {
       {"format", "aecal-dataset-sidecar"},           {"version", kDatasetFormatVersion},
       {"data_file", csv_path.filename().string()},   {"unit", detail::unitName(dataset.unit)},
       {"probe", detail::probeToJson(dataset.probe)}, {"provenance", dataset.provenance}};
@@ -363,7 +363,7 @@ void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_pa
   if (!profiles.empty()) side["tc_profiles"] = std::move(profiles);
   // Sidecar first: a CSV without its sidecar is unreadable, a stale sidecar next to the old
   // CSV is at least consistent until the CSV is replaced.
-  detail::writeTextFile(sidecar_path, side.dump(2) + "\n");
+  detail::writeTextFile(sidecar_path, detail::prettyJson(side));
   detail::writeTextFile(csv_path, csv);
 }
 

@@ -41,7 +41,7 @@ void writeDataset(const Dataset& dataset, const std::filesystem::path& path) {
     writeDatasetCsv(dataset, path, sidecarPathFor(path));
     return;
   }
-  detail::writeTextFile(path, datasetToJson(dataset).dump(2) + "\n");
+  detail::writeTextFile(path, detail::prettyJson(detail::datasetToOrderedJson(dataset)));
 }
 
 std::string datasetSha256(const std::filesystem::path& path) {

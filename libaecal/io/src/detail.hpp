@@ -4,6 +4,7 @@
 /// JSON access with error locations, and shared validation.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <initializer_list>
 #include <optional>
@@ -19,6 +20,44 @@
 #include "aecal/core/dataset.hpp"
 
 namespace aecal::io::detail {
+
+/// Key-ordered JSON, used to build files so "format" and "version" come first.
+using ojson = nlohmann::ordered_json;
+
+/// Deep copy between nlohmann::json and ordered_json (numbers copied exactly).
+template <class To, class From>
+To convertJson(const From& v) {
+  using T = nlohmann::detail::value_t;
+  switch (v.type()) {
+    case T::object: {
+      To o = To::object();
+      for (auto it = v.begin(); it != v.end(); ++it) o[it.key()] = convertJson<To>(*it);
+      return o;
+    }
+    case T::array: {
+      To a = To::array();
+      for (const auto& x : v) a.push_back(convertJson<To>(x));
+      return a;
+    }
+    case T::string:
+      return v.template get<std::string>();
+    case T::boolean:
+      return v.template get<bool>();
+    case T::number_integer:
+      return v.template get<std::int64_t>();
+    case T::number_unsigned:
+      return v.template get<std::uint64_t>();
+    case T::number_float:
+      return v.template get<double>();
+    default:
+      return nullptr;
+  }
+}
+
+/// JSON text for humans: 2-space indent, arrays and objects of scalars on one line when they
+/// fit in 100 columns (so a 4x4 matrix is four lines), numbers as nlohmann writes them
+/// (shortest round-trip form), a final newline.
+std::string prettyJson(const ojson& v);
 
 /// Whole file as bytes; IoError naming `what` and the path when it cannot be opened/read.
 std::string readTextFile(const std::filesystem::path& path, std::string_view what);
@@ -141,21 +180,24 @@ class JsonCursor {
 };
 
 /// JSON of a rigid transform: row-major 4x4.
-nlohmann::json transformToJson(const Eigen::Isometry3d& T);
+ojson transformToJson(const Eigen::Isometry3d& T);
 /// A finite number as JSON, or "Infinity" / "-Infinity" / "NaN".
-nlohmann::json numberToJson(double v);
+ojson numberToJson(double v);
 
 /// Probe geometry <-> JSON {"element_count", "aperture_mm", "sampling_rate_hz", "sos_m_per_s",
 /// "depth_mm"}; reading requires all keys and positive values.
-nlohmann::json probeToJson(const ProbeGeometry& probe);
+ojson probeToJson(const ProbeGeometry& probe);
 ProbeGeometry probeFromJson(const JsonCursor& c);
 /// Ground truth <-> JSON {"tool_T_image", "P_base_mm", "sos_true_m_per_s"}.
-nlohmann::json truthToJson(const GroundTruth& truth);
+ojson truthToJson(const GroundTruth& truth);
 GroundTruth truthFromJson(const JsonCursor& c);
 /// TC profile <-> JSON {"y_mm": [...], "tc": [...]} (equal lengths).
-nlohmann::json tcProfileToJson(const std::vector<TcSample>& profile);
+ojson tcProfileToJson(const std::vector<TcSample>& profile);
 std::vector<TcSample> tcProfileFromJson(const JsonCursor& c);
 /// "mm" -> Millimetre, "px" -> Pixel; otherwise fails at the cursor.
 PointUnit unitFromJson(const JsonCursor& c);
+
+/// The one-file JSON data set, key-ordered (datasetToJson converts it).
+ojson datasetToOrderedJson(const Dataset& dataset);
 
 }  // namespace aecal::io::detail

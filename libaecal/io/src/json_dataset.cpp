@@ -11,7 +11,7 @@ using nlohmann::json;
 
 namespace {
 
-json readingToJson(const AeReading& r) {
+detail::ojson readingToJson(const AeReading& r) {
   return {{"ntotal", r.ntotal},
           {"dly_samples", r.dly_samples},
           {"es", r.es},
@@ -68,26 +68,34 @@ Dataset datasetFromCursor(const detail::JsonCursor& c) {
 
 }  // namespace
 
-json datasetToJson(const Dataset& dataset) {
-  detail::validateForWrite(dataset);
-  json obs = json::array();
+namespace detail {
+
+ojson datasetToOrderedJson(const Dataset& dataset) {
+  validateForWrite(dataset);
+  ojson obs = ojson::array();
   for (const Observation& ob : dataset.observations) {
-    json o = {{"time_s", ob.time_s},
-              {"base_T_tool", detail::transformToJson(ob.base_T_tool)},
-              {"p_image_xz", {ob.p_image.x(), ob.p_image.z()}}};
+    ojson o = {{"time_s", ob.time_s},
+               {"base_T_tool", transformToJson(ob.base_T_tool)},
+               {"p_image_xz", {ob.p_image.x(), ob.p_image.z()}}};
     if (ob.reading) o["reading"] = readingToJson(*ob.reading);
     if (!ob.tags.empty()) o["tags"] = ob.tags;
-    if (!ob.tc_profile.empty()) o["tc_profile"] = detail::tcProfileToJson(ob.tc_profile);
+    if (!ob.tc_profile.empty()) o["tc_profile"] = tcProfileToJson(ob.tc_profile);
     obs.push_back(std::move(o));
   }
-  json j = {{"format", "aecal-dataset"},
-            {"version", kDatasetFormatVersion},
-            {"unit", detail::unitName(dataset.unit)},
-            {"probe", detail::probeToJson(dataset.probe)},
-            {"provenance", dataset.provenance}};
-  if (dataset.truth) j["truth"] = detail::truthToJson(*dataset.truth);
+  ojson j = {{"format", "aecal-dataset"},
+             {"version", kDatasetFormatVersion},
+             {"unit", unitName(dataset.unit)},
+             {"probe", probeToJson(dataset.probe)},
+             {"provenance", dataset.provenance}};
+  if (dataset.truth) j["truth"] = truthToJson(*dataset.truth);
   j["observations"] = std::move(obs);
   return j;
+}
+
+}  // namespace detail
+
+json datasetToJson(const Dataset& dataset) {
+  return detail::convertJson<json>(detail::datasetToOrderedJson(dataset));
 }
 
 Dataset datasetFromJson(const json& j, const std::string& source_name) {

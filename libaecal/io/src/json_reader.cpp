@@ -367,8 +367,8 @@ int JsonCursor::checkFormat(std::string_view format, int max_version) const {
   return version;
 }
 
-nlohmann::json transformToJson(const Eigen::Isometry3d& T) {
-  nlohmann::json rows = nlohmann::json::array();
+ojson transformToJson(const Eigen::Isometry3d& T) {
+  ojson rows = ojson::array();
   const Eigen::Matrix4d M = T.matrix();
   for (int r = 0; r < 4; ++r) {
     rows.push_back({M(r, 0), M(r, 1), M(r, 2), M(r, 3)});
@@ -376,13 +376,13 @@ nlohmann::json transformToJson(const Eigen::Isometry3d& T) {
   return rows;
 }
 
-nlohmann::json numberToJson(double v) {
+ojson numberToJson(double v) {
   if (std::isnan(v)) return "NaN";
   if (std::isinf(v)) return v > 0 ? "Infinity" : "-Infinity";
   return v;
 }
 
-nlohmann::json probeToJson(const ProbeGeometry& probe) {
+ojson probeToJson(const ProbeGeometry& probe) {
   return {{"element_count", probe.element_count},
           {"aperture_mm", probe.aperture_mm},
           {"sampling_rate_hz", probe.sampling_rate_hz},
@@ -411,7 +411,7 @@ ProbeGeometry probeFromJson(const JsonCursor& c) {
   return g;
 }
 
-nlohmann::json truthToJson(const GroundTruth& truth) {
+ojson truthToJson(const GroundTruth& truth) {
   return {{"tool_T_image", transformToJson(truth.tool_T_image)},
           {"P_base_mm", {truth.P_base.x(), truth.P_base.y(), truth.P_base.z()}},
           {"sos_true_m_per_s", truth.sos_true_m_per_s}};
@@ -429,8 +429,8 @@ GroundTruth truthFromJson(const JsonCursor& c) {
   return t;
 }
 
-nlohmann::json tcProfileToJson(const std::vector<TcSample>& profile) {
-  nlohmann::json y = nlohmann::json::array(), tc = nlohmann::json::array();
+ojson tcProfileToJson(const std::vector<TcSample>& profile) {
+  ojson y = ojson::array(), tc = ojson::array();
   for (const TcSample& s : profile) {
     y.push_back(s.y_mm);
     tc.push_back(s.tc);
@@ -457,6 +457,65 @@ PointUnit unitFromJson(const JsonCursor& c) {
   if (u == "mm") return PointUnit::Millimetre;
   if (u == "px") return PointUnit::Pixel;
   c.fail(fmt::format("unknown unit \"{}\"; expected \"mm\" or \"px\"", u));
+}
+
+namespace {
+
+constexpr std::size_t kPrettyWidth = 100;
+
+std::string inlineForm(const ojson& v) {
+  std::string s = v.is_array() ? "[" : "{";
+  bool first = true;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (!first) s += ", ";
+    first = false;
+    if (v.is_object()) s += ojson(it.key()).dump() + ": ";
+    s += it->dump();
+  }
+  return s + (v.is_array() ? "]" : "}");
+}
+
+void pretty(const ojson& v, std::size_t indent, std::size_t used, std::string& out) {
+  if (!v.is_structured()) {
+    out += v.dump();
+    return;
+  }
+  if (v.empty()) {
+    out += v.is_array() ? "[]" : "{}";
+    return;
+  }
+  bool flat = true;
+  for (const auto& x : v) flat = flat && !x.is_structured();
+  if (flat) {
+    const std::string s = inlineForm(v);
+    if (used + s.size() + 1 <= kPrettyWidth) {
+      out += s;
+      return;
+    }
+  }
+  out += v.is_array() ? "[\n" : "{\n";
+  const std::string pad(indent + 2, ' ');
+  std::size_t k = 0;
+  for (auto it = v.begin(); it != v.end(); ++it, ++k) {
+    out += pad;
+    std::size_t u = indent + 2;
+    if (v.is_object()) {
+      const std::string key = ojson(it.key()).dump() + ": ";
+      out += key;
+      u += key.size();
+    }
+    pretty(*it, indent + 2, u, out);
+    out += k + 1 < v.size() ? ",\n" : "\n";
+  }
+  out += std::string(indent, ' ') + (v.is_array() ? "]" : "}");
+}
+
+}  // namespace
+
+std::string prettyJson(const ojson& v) {
+  std::string out;
+  pretty(v, 0, 0, out);
+  return out + "\n";
 }
 
 }  // namespace aecal::io::detail

@@ -1,4 +1,5 @@
 // Protocol JSON: rotations in degrees in the file, radians in memory.
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -14,6 +15,15 @@ using nlohmann::json;
 namespace {
 
 constexpr double kRadPerDeg = M_PI / 180.0;
+
+/// Degrees for the file. A rotation made from whole degrees (deg * pi / 180) comes back as
+/// 29.999999999999996; snap to 9 decimals when that moves the value by at most 1e-12
+/// relative, i.e. only rounding noise of the two conversions (a few ulp) is removed.
+double displayDegrees(double rad) {
+  const double deg = rad / kRadPerDeg;
+  const double snapped = std::round(deg * 1e9) / 1e9;
+  return std::abs(snapped - deg) <= 1e-12 * std::max(1.0, std::abs(deg)) ? snapped : deg;
+}
 
 Protocol protocolFromCursor(const detail::JsonCursor& c) {
   c.requireObject({"name", "description", "targets"});
@@ -53,15 +63,25 @@ Protocol protocolFromCursor(const detail::JsonCursor& c) {
 
 }  // namespace
 
-json protocolToJson(const Protocol& protocol) {
-  json targets = json::array();
+namespace {
+
+detail::ojson protocolToOrderedJson(const Protocol& protocol) {
+  detail::ojson targets = detail::ojson::array();
   for (const ProtocolTarget& t : protocol.targets) {
-    const Eigen::Vector3d deg = t.rotation_rad / kRadPerDeg;
+    const Eigen::Vector3d deg(displayDegrees(t.rotation_rad.x()),
+                              displayDegrees(t.rotation_rad.y()),
+                              displayDegrees(t.rotation_rad.z()));
     targets.push_back({{"rotation_deg", {deg.x(), deg.y(), deg.z()}},
                        {"ae_xz_mm", {t.ae_xz_mm.x(), t.ae_xz_mm.y()}},
                        {"label", t.label}});
   }
   return {{"name", protocol.name}, {"description", protocol.description}, {"targets", targets}};
+}
+
+}  // namespace
+
+json protocolToJson(const Protocol& protocol) {
+  return detail::convertJson<json>(protocolToOrderedJson(protocol));
 }
 
 Protocol protocolFromJson(const json& j, const std::string& source_name) {
@@ -77,7 +97,7 @@ Protocol readProtocol(const std::filesystem::path& path) {
 }
 
 void writeProtocol(const Protocol& protocol, const std::filesystem::path& path) {
-  detail::writeTextFile(path, protocolToJson(protocol).dump(2) + "\n");
+  detail::writeTextFile(path, detail::prettyJson(protocolToOrderedJson(protocol)));
 }
 
 }  // namespace aecal::io

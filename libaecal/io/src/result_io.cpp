@@ -9,6 +9,7 @@
 
 namespace aecal::io {
 
+using detail::ojson;
 using nlohmann::json;
 
 namespace {
@@ -17,24 +18,24 @@ namespace {
 /// as the orthonormality tolerance, so 9 significant digits typed by hand pass.
 constexpr double kConsistencyTolerance = 1e-6;
 
-json numbers(const double* v, std::size_t n) {
-  json a = json::array();
+ojson numbers(const double* v, std::size_t n) {
+  ojson a = ojson::array();
   for (std::size_t i = 0; i < n; ++i) a.push_back(detail::numberToJson(v[i]));
   return a;
 }
 
 template <class M>
-json matrixRows(const M& m) {
-  json rows = json::array();
+ojson matrixRows(const M& m) {
+  ojson rows = ojson::array();
   for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    json row = json::array();
+    ojson row = ojson::array();
     for (Eigen::Index c = 0; c < m.cols(); ++c) row.push_back(detail::numberToJson(m(r, c)));
     rows.push_back(std::move(row));
   }
   return rows;
 }
 
-json summaryToJson(const SolverSummary& s) {
+ojson summaryToJson(const SolverSummary& s) {
   return {{"solver", s.solver},
           {"converged", s.converged},
           {"iterations", s.iterations},
@@ -89,38 +90,47 @@ Eigen::Matrix<double, N, N> covarianceFromJson(const detail::JsonCursor& c) {
 
 }  // namespace
 
-json resultToJson(const CalibrationResult& r) {
+namespace {
+
+ojson resultToOrderedJson(const CalibrationResult& r) {
   const Eigen::Isometry3d& X = r.tool_T_image;
   Eigen::Quaterniond q(Eigen::Matrix3d(X.linear()));
   q.normalize();
   if (q.w() < 0) q.coeffs() = -q.coeffs();  // canonical sign: w >= 0
   const Eigen::Vector3d t = X.translation();
-  json stages = json::array();
+  ojson stages = ojson::array();
   for (const SolverSummary& s : r.stages) stages.push_back(summaryToJson(s));
-  json j = {{"format", "aecal-result"},
-            {"version", kResultFormatVersion},
-            {"tool_T_image",
-             {{"matrix", matrixRows(X.matrix())},
-              {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}},
-              {"translation_mm", {t.x(), t.y(), t.z()}}}},
-            {"P_base_mm", numbers(r.P_base.data(), 3)},
-            {"scale_xz", numbers(r.scale.data(), 2)},
-            {"scale_estimated", r.scale_estimated},
-            {"covariance_X", r.covariance_X ? matrixRows(*r.covariance_X) : json()},
-            {"covariance_P_mm2", r.covariance_P ? matrixRows(*r.covariance_P) : json()},
-            {"corner_sigma_mm", r.corner_sigma_mm ? numbers(r.corner_sigma_mm->data(), 4) : json()},
-            {"observability",
-             {{"observable", r.observability.observable},
-              {"verdict", r.observability.verdict},
-              {"singular_values", numbers(r.observability.singular_values.data(),
-                                          r.observability.singular_values.size())},
-              {"condition_number", detail::numberToJson(r.observability.condition_number)}}},
-            {"summary", summaryToJson(r.summary)},
-            {"stages", std::move(stages)},
-            {"residuals_mm", numbers(r.residuals_mm.data(), r.residuals_mm.size())},
-            {"rejected", r.rejected},
-            {"input_sha256", r.input_sha256}};
+  ojson j = {
+      {"format", "aecal-result"},
+      {"version", kResultFormatVersion},
+      {"tool_T_image",
+       {{"matrix", matrixRows(X.matrix())},
+        {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+        {"translation_mm", {t.x(), t.y(), t.z()}}}},
+      {"P_base_mm", numbers(r.P_base.data(), 3)},
+      {"scale_xz", numbers(r.scale.data(), 2)},
+      {"scale_estimated", r.scale_estimated},
+      {"covariance_X", r.covariance_X ? matrixRows(*r.covariance_X) : ojson()},
+      {"covariance_P_mm2", r.covariance_P ? matrixRows(*r.covariance_P) : ojson()},
+      {"corner_sigma_mm", r.corner_sigma_mm ? numbers(r.corner_sigma_mm->data(), 4) : ojson()},
+      {"observability",
+       {{"observable", r.observability.observable},
+        {"verdict", r.observability.verdict},
+        {"singular_values",
+         numbers(r.observability.singular_values.data(), r.observability.singular_values.size())},
+        {"condition_number", detail::numberToJson(r.observability.condition_number)}}},
+      {"summary", summaryToJson(r.summary)},
+      {"stages", std::move(stages)},
+      {"residuals_mm", numbers(r.residuals_mm.data(), r.residuals_mm.size())},
+      {"rejected", r.rejected},
+      {"input_sha256", r.input_sha256}};
   return j;
+}
+
+}  // namespace
+
+json resultToJson(const CalibrationResult& r) {
+  return detail::convertJson<json>(resultToOrderedJson(r));
 }
 
 namespace {
@@ -225,7 +235,7 @@ CalibrationResult resultFromJson(const json& j, const std::string& source_name) 
 
 void writeResult(const CalibrationResult& result, const std::filesystem::path& path,
                  const json& extra) {
-  json j = resultToJson(result);
+  ojson j = resultToOrderedJson(result);
   if (!extra.is_null()) {
     if (!extra.is_object()) {
       throw InvalidArgument(
@@ -236,10 +246,10 @@ void writeResult(const CalibrationResult& result, const std::filesystem::path& p
         throw InvalidArgument(fmt::format(
             "writeResult: extra key \"{}\" would overwrite a result field; rename it", item.key()));
       }
-      j[item.key()] = item.value();
+      j[item.key()] = detail::convertJson<ojson>(item.value());
     }
   }
-  detail::writeTextFile(path, j.dump(2) + "\n");
+  detail::writeTextFile(path, detail::prettyJson(j));
 }
 
 CalibrationResult readResult(const std::filesystem::path& path) {

@@ -1,0 +1,73 @@
+#pragma once
+/// \file
+/// Exporters: X (image -> tooltip, our image frame, mm) written where navigation software reads
+/// it, and importers that read each format back so every export is checked to round-trip.
+/// The result JSON (result_io.hpp) stays the canonical record; these carry only the transform.
+///
+/// Formats (docs/formats.md, "Exports"):
+/// - PLUS device-set `<Transform From="Image" To="Probe" Matrix=... Error=... Date=.../>`.
+///   PLUS's Image frame has its origin at the first pixel of the image, u along columns and v
+///   along rows, in pixels; ours is the probe-face centre in mm. The exporter composes X with
+///   the pixel -> image map built from the pixel spacing and image geometry (PlusImageGeometry).
+/// - ITK / 3D Slicer text transform (.tfm, "#Insight Transform File V1.0"): ITK stores the
+///   resampling ("from parent") transform in LPS; Slicer loads it as a to-parent transform in
+///   RAS. The file holds (F X F)^-1 with F = diag(-1, -1, 1), so Slicer shows ImageToTool = X.
+/// - ROS: a YAML file with the tf2 static_transform_publisher arguments (metres, quaternion
+///   x y z w, parent and child frame names), and a URDF fixed-joint snippet (xyz, rpy).
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Geometry>
+
+namespace aecal::io {
+
+/// How PLUS's pixel image frame sits in our image frame.
+struct PlusImageGeometry {
+  double spacing_x_mm_per_px = 0.1;  ///< lateral pixel spacing (along columns u) [mm/px]
+  double spacing_z_mm_per_px = 0.1;  ///< axial pixel spacing (along rows v) [mm/px]
+  int width_px = 380;                ///< image columns
+  int height_px = 400;               ///< image rows
+  /// Pixel (u, v) of our image origin (centre element on the probe face). Default: the middle
+  /// column, (width - 1) / 2, on the first row.
+  double origin_u_px = 189.5;
+  double origin_v_px = 0.0;
+};
+
+/// Maps PLUS image pixels (u, v, w) to our image frame [mm]: u -> +x, v -> +z (depth), and
+/// w = u x v -> -y (our y = z x x), with w scaled by the lateral spacing.
+Eigen::Affine3d imageMm_T_plusPixels(const PlusImageGeometry& geometry);
+
+/// The PLUS `<Transform From="Image" To="Probe" .../>` element for X = tool_T_image.
+/// `error_mm` goes into the Error attribute (e.g. the RMS residual); `date` into Date.
+std::string plusTransformElement(const Eigen::Isometry3d& tool_T_image,
+                                 const PlusImageGeometry& geometry, double error_mm,
+                                 std::string_view date);
+/// X from a PLUS Transform element (text of the element or a whole device-set file).
+/// ParseError naming `source_name` when the element or its Matrix is missing or malformed.
+Eigen::Isometry3d tool_T_imageFromPlus(std::string_view text, const PlusImageGeometry& geometry,
+                                       const std::string& source_name);
+
+/// ITK text transform file content for X.
+std::string itkTransformFile(const Eigen::Isometry3d& tool_T_image);
+/// X from an ITK text transform file content.
+Eigen::Isometry3d tool_T_imageFromItk(std::string_view text, const std::string& source_name);
+
+/// Frame names for the ROS exports.
+struct RosFrames {
+  std::string parent = "tool0";     ///< the tooltip frame (UR's default TCP frame name)
+  std::string child = "us_image";   ///< the ultrasound image frame
+};
+
+/// YAML with the transform (metres, quaternion) and the static_transform_publisher arguments.
+std::string rosStaticTransformYaml(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
+/// X from that YAML (reads the translation and rotation keys written above).
+Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::string& source_name);
+
+/// A URDF `<joint type="fixed">` snippet (origin xyz [m], rpy [rad], URDF's fixed-axis X-Y-Z).
+std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
+/// X from that snippet.
+Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string& source_name);
+
+}  // namespace aecal::io
