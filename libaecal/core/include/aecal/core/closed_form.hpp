@@ -113,7 +113,8 @@ inline double fillResiduals(const std::vector<Observation>& observations,
 /// stage) and residuals_mm. On data that cannot determine X (assessObservability):
 /// observability.observable = false, summary.converged = false, termination "unobservable",
 /// X left identity, no residuals. Never throws for degenerate data; throws InvalidArgument for
-/// a non-finite observation. O(N) time, O(1) extra memory (about 30 ms for N = 100 000).
+/// a non-finite observation. O(N) time, O(1) extra memory (measured ~45 ms for N = 100 000, g++
+/// -O2).
 inline CalibrationResult solveClosedForm(const std::vector<Observation>& observations,
                                          const ClosedFormOptions& options = {}) {
   const auto start = std::chrono::steady_clock::now();
