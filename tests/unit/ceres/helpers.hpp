@@ -15,18 +15,35 @@
 
 namespace aecal::test {
 
-/// Adds image-frame noise to a noise-free data set with truth X: lateral and axial noise on p,
-/// and an elevational offset e of the AE from the mid-plane, realised by moving the probe:
-/// B' = B X T(-e y) X^-1, so that B' X (p + e y) = P (the AE is at image y = e, reported 0).
-inline void addImageNoise(Dataset& d, const NoiseSigmas& s, std::mt19937_64& rng) {
+/// How the elevational (image y) error enters a synthetic observation.
+enum class Elevational {
+  /// Physically: the mid-plane search stopped with the AE at image y = e, so the probe pose is
+  /// off by e along image y: B' = B X T(-e y) X^-1, and B' X (p + e y) = P while p reports
+  /// y = 0 (what makeSynthetic does). The pose then carries information about e, so the
+  /// noise is not independent of the design and the Fisher bound is conservative.
+  InPose,
+  /// As a measurement error of p: B unchanged, p.y = -e. Same residual at the truth, noise
+  /// independent of the design: the model for which (J^T J)^-1 is the Cramér-Rao bound.
+  InPoint,
+};
+
+/// Adds image-frame noise with sigmas `s` to a noise-free data set with truth X: lateral and
+/// axial noise on p, the elevational error as `mode` says.
+inline void addImageNoise(Dataset& d, const NoiseSigmas& s, std::mt19937_64& rng,
+                          Elevational mode = Elevational::InPose) {
   std::normal_distribution<double> n01(0.0, 1.0);
   const Eigen::Isometry3d X = d.truth->tool_T_image;
   for (Observation& o : d.observations) {
     o.p_image.x() += s.lateral_mm * n01(rng);
     o.p_image.z() += s.axial_mm * n01(rng);
-    Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
-    shift.translation() = Eigen::Vector3d(0.0, -s.elevational_mm * n01(rng), 0.0);
-    o.base_T_tool = o.base_T_tool * X * shift * X.inverse();
+    const double e = s.elevational_mm * n01(rng);
+    if (mode == Elevational::InPoint) {
+      o.p_image.y() = -e;
+    } else {
+      Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+      shift.translation() = Eigen::Vector3d(0.0, -e, 0.0);
+      o.base_T_tool = o.base_T_tool * X * shift * X.inverse();
+    }
   }
 }
 

@@ -1,0 +1,302 @@
+// aecal solve: turn a recorded data set into X (tool_T_image) with its uncertainty.
+// Pipeline: aecal/ceres/pipeline.hpp; docs/solvers.md. Built only when aecal::ceres and
+// aecal::io are (partial builds without them compile this file to nothing).
+#if __has_include("aecal/ceres/pipeline.hpp") && __has_include("aecal/io/io.hpp")
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "aecal/ceres/bootstrap.hpp"
+#include "aecal/ceres/pipeline.hpp"
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/error.hpp"
+#include "aecal/core/metrics.hpp"
+#include "aecal/core/result.hpp"
+#include "aecal/io/io.hpp"
+#include "commands.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SolveArgs {
+  std::string data;
+  std::string solver = "auto";
+  bool scale = false;
+  std::string robust = "none";
+  double robust_scale = 3.0;
+  std::string frame = "image";
+  std::string init = "closed-form";
+  std::string sigma;
+  std::string outliers = "auto";
+  int bootstrap = 0;
+  bool leave_one_out = false;
+  unsigned long long seed = 1;
+  std::string output;
+};
+
+aecal::NoiseSigmas parseSigma(const std::string& text) {
+  aecal::NoiseSigmas s;
+  std::vector<double> v;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw aecal::InvalidArgument("--sigma '" + text + "': '" + item +
+                                   "' is not a number; give three sigmas in mm as LAT,ELEV,AX, "
+                                   "e.g. --sigma 0.1,0.3,0.05");
+    }
+  }
+  if (v.size() != 3) {
+    throw aecal::InvalidArgument("--sigma '" + text + "' has " + std::to_string(v.size()) +
+                                 " values; give three in mm as LAT,ELEV,AX, e.g. 0.1,0.3,0.05");
+  }
+  s = {v[0], v[1], v[2]};
+  std::string why;
+  if (!s.isValid(&why)) throw aecal::InvalidArgument("--sigma: " + why);
+  return s;
+}
+
+void printMatrix(const Eigen::Isometry3d& X) {
+  for (int r = 0; r < 3; ++r) {
+    fmt::print("    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", X(r, 0), X(r, 1), X(r, 2), X(r, 3));
+  }
+  fmt::print("    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", 0.0, 0.0, 0.0, 1.0);
+}
+
+std::string vec4(const Eigen::Vector4d& v) {
+  return fmt::format("A {:.3f}  B {:.3f}  C {:.3f}  D {:.3f}", v[0], v[1], v[2], v[3]);
+}
+
+void printResiduals(const aecal::CalibrationResult& r) {
+  std::vector<double> in;
+  for (std::size_t i = 0; i < r.residuals_mm.size(); ++i) {
+    if (!std::binary_search(r.rejected.begin(), r.rejected.end(), i))
+      in.push_back(r.residuals_mm[i]);
+  }
+  if (in.empty()) return;
+  double ss = 0;
+  for (double e : in) ss += e * e;
+  const auto worst = std::max_element(r.residuals_mm.begin(), r.residuals_mm.end());
+  std::vector<double> sorted = in;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
+  fmt::print(
+      "residuals |B X p - P| [mm] over {} inliers: RMS {:.3f}, median {:.3f}; largest "
+      "{:.3f} (observation {})\n",
+      in.size(), std::sqrt(ss / static_cast<double>(in.size())), sorted[sorted.size() / 2], *worst,
+      static_cast<std::size_t>(worst - r.residuals_mm.begin()));
+  if (!r.rejected.empty()) {
+    std::string list;
+    for (std::size_t i : r.rejected) list += (list.empty() ? "" : ", ") + std::to_string(i);
+    fmt::print("rejected as outliers ({}): observations {}\n", r.rejected.size(), list);
+  }
+}
+
+void run(const SolveArgs& a) {
+  if (!fs::exists(a.data)) {
+    throw aecal::IoError("data set '" + a.data + "' does not exist; check the path");
+  }
+  const aecal::Dataset d = aecal::io::readDataset(a.data);
+
+  aecal::PipelineOptions o;
+  o.solver = *aecal::solverKindFromString(a.solver);
+  o.estimate_scale = a.scale;
+  if (a.robust == "huber") o.refine.loss = aecal::RobustLoss::Huber;
+  if (a.robust == "cauchy") o.refine.loss = aecal::RobustLoss::Cauchy;
+  o.refine.loss_scale = a.robust_scale;
+  o.refine.frame = a.frame == "base" ? aecal::ResidualFrame::Base : aecal::ResidualFrame::Image;
+  if (!a.sigma.empty()) o.refine.sigma = parseSigma(a.sigma);
+  if (a.outliers == "ransac") o.outliers = aecal::OutlierPolicy::Always;
+  if (a.outliers == "keep") o.outliers = aecal::OutlierPolicy::Never;
+  o.ransac.seed = a.seed;
+  if (a.init == "identity") {
+    o.init = aecal::InitKind::Identity;
+  } else if (a.init == "closed-form") {
+    o.init = aecal::InitKind::ClosedForm;
+  } else {
+    if (!fs::exists(a.init)) {
+      throw aecal::IoError("--init '" + a.init +
+                           "': not 'identity', 'closed-form' or an existing result file");
+    }
+    o.init = aecal::InitKind::Given;
+    o.initial_tool_T_image = aecal::io::readResult(a.init).tool_T_image;
+  }
+
+  aecal::CalibrationResult r = aecal::calibrate(d, o);
+  r.input_sha256 = aecal::io::sha256File(a.data);
+
+  const char* unit = d.unit == aecal::PointUnit::Pixel ? "px" : "mm";
+  fmt::print("data set: {} ({} observations, p in {}{})\n", a.data, d.observations.size(), unit,
+             d.provenance.empty() ? "" : ", " + d.provenance);
+  fmt::print("observability: {}\n",
+             r.observability.message.empty() ? r.observability.verdict : r.observability.message);
+  if (!r.observability.observable) {
+    fmt::print("no calibration: the data cannot determine X ({}); nothing written.\n",
+               r.observability.verdict);
+    throw aecal::cli::Exit{aecal::cli::kUnobservable};
+  }
+
+  fmt::print("solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver, r.summary.termination,
+             r.summary.iterations, 1e3 * r.summary.wall_time_s);
+  fmt::print("  {}\n", r.summary.message);
+  fmt::print("X = tool_T_image (image -> tool) [mm]:\n");
+  printMatrix(r.tool_T_image);
+  fmt::print("P = AE in the robot base [mm]: ({:.4f}, {:.4f}, {:.4f})\n", r.P_base.x(),
+             r.P_base.y(), r.P_base.z());
+  if (r.scale_estimated) {
+    if (d.unit == aecal::PointUnit::Pixel) {
+      fmt::print("pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(), r.scale.y());
+    } else {
+      fmt::print(
+          "scale: lateral {:.6f}, axial {:.6f} (axial {:+.2f} %: an SOS error of that "
+          "size)\n",
+          r.scale.x(), r.scale.y(), 100.0 * (r.scale.y() - 1.0));
+    }
+  }
+  printResiduals(r);
+  if (r.corner_sigma_mm) {
+    fmt::print("predicted corner sigma (covariance) [mm]: {}\n", vec4(*r.corner_sigma_mm));
+  }
+
+  nlohmann::json extra = nlohmann::json::object();
+  extra["provenance"] = {{"command", "aecal solve"}, {"data", a.data},     {"solver", a.solver},
+                         {"init", a.init},           {"robust", a.robust}, {"frame", a.frame}};
+  if (r.summary.converged && (a.bootstrap > 0 || a.leave_one_out)) {
+    aecal::RefineOptions ro = o.refine;
+    ro.estimate_scale = r.scale_estimated;
+    ro.probe = d.probe;
+    if (a.bootstrap > 0) {
+      const aecal::CornerSpread b =
+          aecal::bootstrapRefine(d.observations, r, ro, a.bootstrap, a.seed);
+      fmt::print("bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,
+                 b.failed_solves, vec4(b.corner_sigma_mm));
+      extra["bootstrap"] = {{"resamples", a.bootstrap},
+                            {"failed", b.failed_solves},
+                            {"seed", a.seed},
+                            {"corner_sigma_mm", std::vector<double>(b.corner_sigma_mm.data(),
+                                                                    b.corner_sigma_mm.data() + 4)}};
+    }
+    if (a.leave_one_out) {
+      const aecal::CornerSpread j = aecal::leaveOneOutRefine(d.observations, r, ro);
+      fmt::print("leave-one-out corner sigma ({} solves) [mm]: {}\n", j.solves,
+                 vec4(j.corner_sigma_mm));
+      extra["leave_one_out"] = {
+          {"solves", j.solves},
+          {"corner_sigma_mm",
+           std::vector<double>(j.corner_sigma_mm.data(), j.corner_sigma_mm.data() + 4)}};
+    }
+  }
+  if (d.truth) {
+    const aecal::TruthErrors e =
+        aecal::compareToTruth(r.tool_T_image, d.truth->tool_T_image, d.probe);
+    fmt::print("true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
+               e.rotation_deg, e.translation_mm, vec4(e.corner_mm));
+    extra["truth_errors"] = {
+        {"rotation_deg", e.rotation_deg},
+        {"translation_mm", e.translation_mm},
+        {"corner_mm", std::vector<double>(e.corner_mm.data(), e.corner_mm.data() + 4)}};
+  }
+  if (!a.output.empty()) {
+    aecal::io::writeResult(r, a.output, extra);
+    fmt::print("result written to {}\n", a.output);
+  }
+  if (!r.summary.converged) {
+    fmt::print("the solver did not converge ({}); do not use this X\n", r.summary.termination);
+    throw aecal::cli::Exit{aecal::cli::kNotConverged};
+  }
+}
+
+[[maybe_unused]] const bool registered = aecal::cli::registerCommand(
+    {"solve", 20, [](CLI::App& app) {
+       auto a = std::make_shared<SolveArgs>();
+       CLI::App* sub = app.add_subcommand(
+           "solve",
+           "Solve a recorded data set for X = tool_T_image (image -> tooltip) and the AE\n"
+           "position P, with the uncertainty of X and a verdict on whether the data determine "
+           "it.");
+       sub->add_option("data", a->data, "Data set (.csv with its .meta.json sidecar, or .json)")
+           ->required();
+       sub->add_option("--solver", a->solver,
+                       "auto: closed form -> RANSAC if outliers are suspected -> Ceres "
+                       "(default);\nclosed-form: linear, no guess; gd: the paper's gradient "
+                       "descent; ceres: Ceres alone")
+           ->check(CLI::IsMember({"auto", "closed-form", "gd", "ceres"}))
+           ->capture_default_str();
+       sub->add_flag("--scale", a->scale,
+                     "Also estimate the lateral and axial scale of p (an SOS error shows as the "
+                     "axial scale;\nalways on for pixel data, where it is the pixel spacing)");
+       sub->add_option("--robust", a->robust,
+                       "Robust loss on each observation: none, huber or cauchy")
+           ->check(CLI::IsMember({"none", "huber", "cauchy"}))
+           ->capture_default_str();
+       sub->add_option("--robust-scale", a->robust_scale,
+                       "Where the robust loss bends, in sigmas of the whitened residual")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str();
+       sub->add_option("--frame", a->frame,
+                       "Residual frame: image (whitened by --sigma; efficient) or base (|B X p - "
+                       "P|, the paper's)")
+           ->check(CLI::IsMember({"image", "base"}))
+           ->capture_default_str();
+       sub->add_option("--init", a->init,
+                       "Start of gd/ceres: identity, closed-form, or a result JSON FILE (its X).\n"
+                       "With auto, a FILE adds a Ceres run from it; the lower cost wins")
+           ->capture_default_str();
+       sub->add_option("--sigma", a->sigma,
+                       "Image noise 1-sigma LAT,ELEV,AX in mm (default 0.1,0.3,0.05): weights "
+                       "the residual,\nsets the outlier threshold and scales the covariance");
+       sub->add_option("--outliers", a->outliers,
+                       "auto: RANSAC when a residual exceeds 4.03 sigma; ransac: always; keep: "
+                       "never")
+           ->check(CLI::IsMember({"auto", "ransac", "keep"}))
+           ->capture_default_str();
+       sub->add_option("--bootstrap", a->bootstrap,
+                       "Also resample the observations N times and report the corner spread "
+                       "(e.g. 1000)")
+           ->check(CLI::NonNegativeNumber);
+       sub->add_flag("--leave-one-out", a->leave_one_out,
+                     "Also report the jackknife (leave-one-out) corner spread");
+       sub->add_option("--seed", a->seed, "Seed of RANSAC and the bootstrap")
+           ->capture_default_str();
+       sub->add_option("-o,--output", a->output, "Write the result JSON here (docs/formats.md)");
+       sub->footer(
+           "What it prints: the observability verdict, the solver route and summary, X, P, the\n"
+           "residuals |B X p - P| (RMS, median, largest, rejected observations), the predicted\n"
+           "1-sigma of the image corners A-D from the covariance (what repeated calibrations\n"
+           "would scatter by), optional bootstrap / leave-one-out spreads and, for simulated\n"
+           "data with ground truth, the true errors.\n"
+           "Noise model: residuals X^-1 B^-1 P - p in the image frame, divided by --sigma per\n"
+           "axis (lateral x, elevational y = distance from the mid-plane, axial z). The\n"
+           "covariance is scaled up by the reduced chi-square when the residuals are larger\n"
+           "than --sigma says, never down.\n"
+           "Examples:\n"
+           "  aecal solve run.csv -o run.result.json\n"
+           "  aecal solve run.csv --bootstrap 1000            # expected repeatability\n"
+           "  aecal solve pixels.csv                          # pixel data: reports mm/px\n"
+           "  aecal solve run.csv --solver gd --init identity # the paper's solver\n"
+           "  aecal solve run.csv --sigma 0.1,0.5,0.03 --robust huber\n"
+           "Exit status: 0 calibrated; 1 file or argument error; 3 the data cannot determine X\n"
+           "(verdict printed, nothing written); 4 the solver did not converge (result written\n"
+           "if -o, marked not converged).");
+       sub->callback([a] { run(*a); });
+     }});
+
+}  // namespace
+
+#endif  // aecal::ceres and aecal::io available

@@ -1,0 +1,265 @@
+// calibrate(): exactness, unobservable data, pixel data, independence from the initial guess,
+// RANSAC in the auto path, and the Monte Carlo check of the predicted (Cramér-Rao) spread.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/ceres/pipeline.hpp"
+#include "aecal/core/metrics.hpp"
+#include "aecal/core/uncertainty.hpp"
+#include "aecal_test/synthetic.hpp"
+#include "helpers.hpp"
+
+using namespace aecal;
+using aecal::test::makeSynthetic;
+using aecal::test::SyntheticOptions;
+
+namespace {
+
+/// 1/2 sum |diag(sigma)^-1 (X^-1 B^-1 P - p)|^2 with P the mean reconstruction: the cost
+/// refine() starts from for a given X, computed here without the library's solver code.
+double startCost(const std::vector<Observation>& obs, const Eigen::Isometry3d& X,
+                 const NoiseSigmas& s) {
+  Eigen::Vector3d P = Eigen::Vector3d::Zero();
+  for (const auto& o : obs) P += o.base_T_tool * (X * o.p_image);
+  P /= static_cast<double>(obs.size());
+  double c = 0;
+  for (const auto& o : obs) {
+    const Eigen::Vector3d e = X.inverse() * (o.base_T_tool.inverse() * P) - o.p_image;
+    c += 0.5 * e.cwiseQuotient(s.vector()).squaredNorm();
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("auto recovers X exactly from noise-free data", "[pipeline]") {
+  // Closed form is exact on noise-free data up to its ~eps * kappa accuracy, and Ceres then
+  // stops at relative step 1e-12: 1e-9 rad / mm is the bar with margin.
+  SyntheticOptions so;
+  so.count = 14;
+  so.seed = 3;
+  const Dataset d = makeSynthetic(so);
+  const CalibrationResult r = calibrate(d);
+  INFO(r.summary.message);
+  REQUIRE(r.summary.converged);
+  CHECK(r.summary.solver == "auto");
+  CHECK(r.observability.observable);
+  CHECK(aecal::test::rotationErrorRad(r.tool_T_image, d.truth->tool_T_image) < 1e-9);
+  CHECK(aecal::test::translationErrorMm(r.tool_T_image, d.truth->tool_T_image) < 1e-9);
+  CHECK((r.P_base - d.truth->P_base).norm() < 1e-9);
+  CHECK(r.rejected.empty());
+  CHECK(r.covariance_X.has_value());
+  CHECK(r.corner_sigma_mm.has_value());
+  REQUIRE(r.stages.size() == 2);
+  CHECK(r.stages[0].solver == "closed-form");
+  CHECK(r.stages[1].solver == "ceres");
+  CHECK(r.residuals_mm.size() == 14);
+}
+
+TEST_CASE("unobservable data yield the verdict and no matrix, with every solver", "[pipeline]") {
+  SyntheticOptions so;
+  so.count = 20;
+  so.max_angle_rad = 0.0;  // translations only
+  const Dataset d = makeSynthetic(so);
+  for (SolverKind k :
+       {SolverKind::Auto, SolverKind::ClosedForm, SolverKind::GradientDescent, SolverKind::Ceres}) {
+    for (InitKind init : {InitKind::ClosedForm, InitKind::Identity}) {
+      PipelineOptions o;
+      o.solver = k;
+      o.init = init;
+      const CalibrationResult r = calibrate(d, o);
+      INFO(toString(k) << ": " << r.summary.message);
+      CHECK_FALSE(r.observability.observable);
+      CHECK(r.observability.verdict == "translations only");
+      CHECK_FALSE(r.summary.converged);
+      CHECK(r.summary.termination == "unobservable");
+      CHECK(r.tool_T_image.isApprox(Eigen::Isometry3d::Identity()));
+      CHECK_FALSE(r.covariance_X.has_value());
+      CHECK_FALSE(r.corner_sigma_mm.has_value());
+    }
+  }
+  // Too few observations is unobservable too, not an exception.
+  Dataset three = d;
+  three.observations.resize(3);
+  CHECK(calibrate(three).summary.termination == "unobservable");
+}
+
+TEST_CASE("pixel data solve with the scale, which reports the pixel spacing", "[pipeline]") {
+  // p in px: x_px = x_mm / pitch, z_px = z_mm / (one receiver sample in mm). Noise-free, so the
+  // spacing is recovered to the solver's precision (1e-9 relative).
+  SyntheticOptions so;
+  so.count = 30;
+  so.seed = 13;
+  Dataset d = makeSynthetic(so);
+  d.unit = PointUnit::Pixel;
+  const double lateral_mm_per_px = 38.0 / 128.0, axial_mm_per_px = 1540.0 / 40e6 * 1000.0;
+  for (Observation& o : d.observations) {
+    o.p_image.x() /= lateral_mm_per_px;
+    o.p_image.z() /= axial_mm_per_px;
+  }
+  const CalibrationResult r = calibrate(d);
+  INFO(r.summary.message);
+  REQUIRE(r.summary.converged);
+  CHECK(r.scale_estimated);
+  CHECK(r.scale.x() == Approx(lateral_mm_per_px).epsilon(1e-9));
+  CHECK(r.scale.y() == Approx(axial_mm_per_px).epsilon(1e-9));
+  CHECK(aecal::test::maxCornerErrorMm(r.tool_T_image, d.truth->tool_T_image) < 1e-8);
+  PipelineOptions gd;
+  gd.solver = SolverKind::GradientDescent;
+  CHECK_THROWS_AS(calibrate(d, gd), InvalidArgument);
+}
+
+TEST_CASE("1000 random initial guesses all reach the same optimum through auto",
+          "[pipeline][init]") {
+  // A 14-observation data set with noise (the paper's quick protocol size). Each guess is a
+  // uniformly random rotation (any angle) and an offset up to 200 mm from the truth. Auto runs
+  // Ceres from the guess and from the closed form and keeps the lower cost, so every run
+  // must end at the optimum auto finds without a guess. Both are LM minima of the same cost
+  // with tolerances 1e-14: they agree to ~1e-9 mm; 1e-6 mm at the corners leaves margin.
+  SyntheticOptions so;
+  so.count = 14;
+  so.seed = 61;
+  Dataset d = makeSynthetic(so);
+  std::mt19937_64 rng(62);
+  aecal::test::addImageNoise(d, NoiseSigmas{}, rng);
+  PipelineOptions o;
+  o.refine.compute_covariance = false;
+  const CalibrationResult ref = calibrate(d, o);
+  REQUIRE(ref.summary.converged);
+  std::uniform_real_distribution<double> angle(0.0, M_PI), offset(0.0, 200.0);
+  o.init = InitKind::Given;
+  int guess_stage_elsewhere = 0, off = 0;
+  for (int k = 0; k < 1000; ++k) {
+    o.initial_tool_T_image =
+        d.truth->tool_T_image * aecal::test::randomPerturbation(rng, angle(rng), offset(rng));
+    const CalibrationResult r = calibrate(d, o);
+    REQUIRE(r.stages.size() == 3);  // closed form, Ceres from it, Ceres from the guess
+    if (r.stages[2].final_cost > ref.summary.final_cost * (1 + 1e-9)) ++guess_stage_elsewhere;
+    if (!r.summary.converged ||
+        aecal::test::maxCornerErrorMm(r.tool_T_image, ref.tool_T_image) > 1e-6) {
+      ++off;
+    }
+  }
+  INFO("Ceres from the guess alone ended at a higher cost in " << guess_stage_elsewhere
+                                                               << " of 1000 runs");
+  CHECK(off == 0);
+}
+
+TEST_CASE("an --init guess feeds the Ceres stage", "[pipeline][init]") {
+  // solver = ceres starts where it is told: its initial cost is the cost at the guess
+  // (computed independently above, relative 1e-12 for rounding in 3n terms). Guesses within
+  // 20 deg and 30 mm of the truth are in the basin of the optimum and must all reach it.
+  SyntheticOptions so;
+  so.count = 14;
+  so.seed = 71;
+  Dataset d = makeSynthetic(so);
+  std::mt19937_64 rng(72);
+  aecal::test::addImageNoise(d, NoiseSigmas{}, rng);
+  PipelineOptions o;
+  o.refine.compute_covariance = false;
+  const CalibrationResult ref = calibrate(d, o);
+  o.solver = SolverKind::Ceres;
+  o.init = InitKind::Given;
+  for (int k = 0; k < 50; ++k) {
+    o.initial_tool_T_image =
+        d.truth->tool_T_image * aecal::test::randomPerturbation(rng, 0.35, 30.0);
+    const CalibrationResult r = calibrate(d, o);
+    REQUIRE(r.stages.size() == 1);
+    CHECK(r.stages[0].initial_cost ==
+          Approx(startCost(d.observations, o.initial_tool_T_image, o.refine.sigma)).epsilon(1e-12));
+    CHECK(r.summary.converged);
+    CHECK(aecal::test::maxCornerErrorMm(r.tool_T_image, ref.tool_T_image) < 1e-6);
+  }
+  // And identity, the paper's guess, is a start the stage really uses (a far higher cost).
+  o.init = InitKind::Identity;
+  const CalibrationResult from_identity = calibrate(d, o);
+  CHECK(from_identity.stages[0].initial_cost ==
+        Approx(startCost(d.observations, Eigen::Isometry3d::Identity(), o.refine.sigma))
+            .epsilon(1e-12));
+}
+
+TEST_CASE("auto runs RANSAC when outliers are suspected and reports them", "[pipeline]") {
+  SyntheticOptions so;
+  so.count = 40;
+  so.seed = 81;
+  Dataset d = makeSynthetic(so);
+  std::mt19937_64 rng(82);
+  aecal::test::addImageNoise(d, NoiseSigmas{}, rng);
+  const CalibrationResult clean = calibrate(d);
+  const std::vector<std::size_t> outliers = aecal::test::addOutliers(d, 8, 3.0, 6.0, 83);
+  const CalibrationResult r = calibrate(d);
+  INFO(r.summary.message);
+  REQUIRE(r.summary.converged);
+  REQUIRE(r.stages.size() == 3);
+  CHECK(r.stages[1].solver == "ransac");
+  // Every injected outlier rejected; at most one inlier lost (chi_3 tail 1e-3 x 35 inliers).
+  for (std::size_t i : outliers) {
+    CHECK(std::find(r.rejected.begin(), r.rejected.end(), i) != r.rejected.end());
+  }
+  CHECK(r.rejected.size() <= outliers.size() + 1);
+  CHECK(r.residuals_mm.size() == d.observations.size());
+  // Without the outliers' pull the result is as good as on clean data: within 3 predicted
+  // sigmas of the clean solution (fewer observations, same noise).
+  REQUIRE(clean.corner_sigma_mm);
+  CHECK(aecal::test::maxCornerErrorMm(r.tool_T_image, clean.tool_T_image) <
+        3.0 * clean.corner_sigma_mm->maxCoeff() * std::sqrt(40.0 / 35.0));
+  // OutlierPolicy::Never keeps them and is visibly worse.
+  PipelineOptions never;
+  never.outliers = OutlierPolicy::Never;
+  const CalibrationResult kept = calibrate(d, never);
+  CHECK(kept.rejected.empty());
+  CHECK(aecal::test::maxCornerErrorMm(kept.tool_T_image, d.truth->tool_T_image) >
+        2.0 * aecal::test::maxCornerErrorMm(r.tool_T_image, d.truth->tool_T_image));
+}
+
+TEST_CASE("Monte Carlo: the weighted estimator's corner spread matches the predicted CRB",
+          "[pipeline][montecarlo]") {
+  // One fixed geometry (50 observations), 200 independent noise draws of the image-frame
+  // measurement model (Elevational::InPoint, helpers.hpp: noise independent of the poses, the
+  // model the Cramér-Rao bound is for; with the error in the pose instead, the prediction is
+  // conservative, see docs/solvers.md). The covariance with the true sigmas (Known scaling) at the
+  // truth is the Cramér-Rao bound; the ML (image-frame, whitened) estimator reaches it. A sample sd
+  // from K = 200 trials has relative sd ~ 1/sqrt(2K) = 5 %, so 15 % is ~3 sd. The unweighted
+  // base-frame estimator is unbiased but not efficient with these anisotropic sigmas
+  // (elevational 10x lateral, axial 0.3x): its spread must exceed the bound by more than the
+  // 15 % noise band.
+  SyntheticOptions so;
+  so.count = 50;
+  so.seed = 91;
+  const Dataset clean = makeSynthetic(so);
+  const NoiseSigmas sigma{0.1, 1.0, 0.03};
+  PipelineOptions o;
+  o.refine.sigma = sigma;
+  o.refine.covariance_scaling = CovarianceScaling::Known;
+  o.outliers = OutlierPolicy::Never;
+  const CalibrationResult at_truth = calibrate(clean, o);
+  REQUIRE(at_truth.corner_sigma_mm);
+  const Eigen::Vector4d crb = *at_truth.corner_sigma_mm;
+
+  o.refine.compute_covariance = false;
+  PipelineOptions base = o;
+  base.refine.frame = ResidualFrame::Base;
+  std::vector<Eigen::Isometry3d> weighted, unweighted;
+  std::mt19937_64 rng(92);
+  for (int trial = 0; trial < 200; ++trial) {
+    Dataset d = clean;
+    aecal::test::addImageNoise(d, sigma, rng, aecal::test::Elevational::InPoint);
+    const CalibrationResult w = calibrate(d, o);
+    const CalibrationResult u = calibrate(d, base);
+    REQUIRE(w.summary.converged);
+    REQUIRE(u.summary.converged);
+    weighted.push_back(w.tool_T_image);
+    unweighted.push_back(u.tool_T_image);
+  }
+  const Eigen::Vector4d spread_w = cornerRepeatabilityMm(weighted, clean.probe);
+  const Eigen::Vector4d spread_u = cornerRepeatabilityMm(unweighted, clean.probe);
+  INFO("predicted (CRB) " << crb.transpose() << "\nweighted        " << spread_w.transpose()
+                          << "\nunweighted      " << spread_u.transpose());
+  for (int k = 0; k < 4; ++k) {
+    CHECK(spread_w[k] == Approx(crb[k]).epsilon(0.15));
+    CHECK(spread_u[k] > 1.15 * crb[k]);
+  }
+}
