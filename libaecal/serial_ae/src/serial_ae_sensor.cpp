@@ -202,8 +202,8 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
     }
     throw IoError(fmt::format("AE board on {} is closed; call reopen()", options_.device));
   }
-  using Clock = std::chrono::steady_clock;
-  const Clock::time_point deadline = Clock::now() + timeout;
+  using SteadyClock = std::chrono::steady_clock;
+  const SteadyClock::time_point deadline = SteadyClock::now() + timeout;
   const ParserStats before = parser_.stats();
   const std::size_t dropped_before = dropped_;
 
@@ -228,8 +228,8 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
       }
       return r;
     }
-    const auto remaining = deadline - Clock::now();
-    if (remaining <= Clock::duration::zero()) break;
+    const auto remaining = deadline - SteadyClock::now();
+    if (remaining <= SteadyClock::duration::zero()) break;
     const auto wait_ms = std::chrono::ceil<std::chrono::milliseconds>(remaining).count();
     pump(static_cast<int>(std::min<decltype(wait_ms)>(wait_ms, std::numeric_limits<int>::max())));
   }

@@ -142,10 +142,10 @@ void PtyAeServer::stop() {
 }
 
 void PtyAeServer::run() {
-  using Clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
+  using SteadyClock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<SteadyClock::duration>(
       std::chrono::duration<double>(1.0 / options_.frame_rate_hz));
-  Clock::time_point next = Clock::now() + period;
+  SteadyClock::time_point next = SteadyClock::now() + period;
   for (;;) {
     {
       std::unique_lock<std::mutex> lock(m_);
@@ -154,7 +154,7 @@ void PtyAeServer::run() {
     // An absolute schedule keeps the mean rate exact; after a stall (loaded machine) skip the
     // missed frames instead of bursting them, as a board would not send them either.
     next += period;
-    const Clock::time_point now = Clock::now();
+    const SteadyClock::time_point now = SteadyClock::now();
     if (next < now) next = now + period;
     tick();
   }
