@@ -3,15 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "aecal/core/localisation.hpp"
+
 namespace aecal::sim {
 
 double trueSpeedOfSoundMPerS(const WaterConfig& water) {
   if (water.sos_override_m_per_s > 0.0) return water.sos_override_m_per_s;
-  // Marczak (1997), pure water at atmospheric pressure, 0..95 deg C; Horner form.
-  const double t = water.temperature_c;
-  return 1.402385e3 +
-         t * (5.038813 +
-              t * (-5.799136e-2 + t * (3.287156e-4 + t * (-1.398845e-6 + t * 2.787860e-9))));
+  return waterSpeedOfSoundMPerS(water.temperature_c);  // Marczak (1997), core/localisation.hpp
 }
 
 double elementXMm(const ProbeGeometry& probe, int element) {

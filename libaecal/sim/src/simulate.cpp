@@ -5,24 +5,11 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/localisation.hpp"
 
 namespace aecal::sim {
 
 namespace {
-
-// Paper Eq. 1-2 (MATH.md): x = L (ES - (n + 1)/2) / n, z = 1000 DLY SOS / f_s.
-// TODO(sim): use aecal::localise from core/localisation.hpp once it lands.
-Eigen::Vector3d localiseReading(const AeReading& r, const ProbeGeometry& probe) {
-  if (r.ntotal <= 0 || r.es < 1 || r.es > r.ntotal || r.dly_samples < 0) {
-    throw InvalidArgument(fmt::format(
-        "AE reading out of range (ntotal {}, ES {}, DLY {}): need ntotal > 0, 1 <= ES <= ntotal, "
-        "DLY >= 0",
-        r.ntotal, r.es, r.dly_samples));
-  }
-  const double x = probe.aperture_mm * (r.es - 0.5 * (r.ntotal + 1)) / r.ntotal;
-  const double z = 1000.0 * r.dly_samples * probe.sos_m_per_s / probe.sampling_rate_hz;
-  return {x, 0.0, z};
-}
 
 Eigen::Matrix3d rotationFromVector(const Eigen::Vector3d& w) {
   const double angle = w.norm();
@@ -112,7 +99,7 @@ Dataset simulateDataset(World& world, const Protocol& protocol, const SimulateOp
     Observation ob;
     ob.base_T_tool = robot.pose();
     ob.reading = best;
-    ob.p_image = localiseReading(best, cfg.probe);
+    ob.p_image = localise(best, cfg.probe);
     ob.time_s = best.t_s;
     if (!target.label.empty()) ob.tags.push_back(target.label);
     data.observations.push_back(std::move(ob));
