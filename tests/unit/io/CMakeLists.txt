@@ -5,3 +5,7 @@ if(io_tests)
   # Same GCC 12 false -Wrestrict as in libaecal/io (ParseError's message formatting, inlined).
   target_compile_options(io_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 endif()
+if(TARGET io_tests)
+  target_compile_definitions(io_tests PRIVATE
+    AECAL_EXAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/data")
+endif()
