@@ -26,7 +26,7 @@ namespace aecal {
 
 namespace detail {
 
-inline std::string numberText(double v) {
+inline std::string localisationNumberText(double v) {
   // std::to_string prints 6 decimals (0.000000 for 1e-9); %g keeps small and large values.
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.9g", v);
@@ -52,7 +52,7 @@ inline double lateralPositionMm(int es, int ntotal, double aperture_mm) {
                           std::to_string(ntotal) + "]; ES is 1-based");
   }
   if (!std::isfinite(aperture_mm) || aperture_mm <= 0) {
-    throw InvalidArgument("probe: aperture_mm = " + detail::numberText(aperture_mm) +
+    throw InvalidArgument("probe: aperture_mm = " + detail::localisationNumberText(aperture_mm) +
                           " must be a finite length > 0 [mm]");
   }
   return aperture_mm * (es - (ntotal + 1) / 2.0) / ntotal;
@@ -64,18 +64,19 @@ inline double lateralPositionMm(int es, int ntotal, double aperture_mm) {
 /// sampling rate is not finite and positive.
 inline double axialPositionMm(double dly_samples, double sos_m_per_s, double sampling_rate_hz) {
   if (!std::isfinite(dly_samples) || dly_samples < 0) {
-    throw InvalidArgument("AE reading: DLY = " + detail::numberText(dly_samples) +
+    throw InvalidArgument("AE reading: DLY = " + detail::localisationNumberText(dly_samples) +
                           " (one-way time of flight [samples]) must be finite and >= 0");
   }
   if (!std::isfinite(sos_m_per_s) || sos_m_per_s <= 0) {
-    throw InvalidArgument("probe: sos_m_per_s = " + detail::numberText(sos_m_per_s) +
+    throw InvalidArgument("probe: sos_m_per_s = " + detail::localisationNumberText(sos_m_per_s) +
                           " must be a finite speed of sound > 0 [m/s] (water: about 1482 at "
                           "20 C; see waterSpeedOfSoundMPerS)");
   }
   if (!std::isfinite(sampling_rate_hz) || sampling_rate_hz <= 0) {
-    throw InvalidArgument("probe: sampling_rate_hz = " + detail::numberText(sampling_rate_hz) +
-                          " must be a finite rate > 0 [Hz] (e.g. 40e6 for 40 MHz); it is a "
-                          "rate, not a period");
+    throw InvalidArgument(
+        "probe: sampling_rate_hz = " + detail::localisationNumberText(sampling_rate_hz) +
+        " must be a finite rate > 0 [Hz] (e.g. 40e6 for 40 MHz); it is a "
+        "rate, not a period");
   }
   return 1000.0 * dly_samples * sos_m_per_s / sampling_rate_hz;
 }
@@ -100,7 +101,7 @@ inline Eigen::Vector3d localise(const AeReading& reading, const ProbeGeometry& p
 /// Throws InvalidArgument outside [0, 95] C or for a non-finite temperature.
 inline double waterSpeedOfSoundMPerS(double temperature_c) {
   if (!std::isfinite(temperature_c) || temperature_c < 0.0 || temperature_c > 95.0) {
-    throw InvalidArgument("water temperature " + detail::numberText(temperature_c) +
+    throw InvalidArgument("water temperature " + detail::localisationNumberText(temperature_c) +
                           " C is outside the range 0..95 C of the speed-of-sound formula "
                           "(Marczak 1997); give the tank temperature in degrees Celsius");
   }

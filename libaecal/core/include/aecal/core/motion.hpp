@@ -28,8 +28,8 @@ namespace aecal {
 
 namespace detail {
 
-inline void requireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* function,
-                          const char* argument) {
+inline void requireFiniteMotionInput(const Eigen::Ref<const Eigen::MatrixXd>& m,
+                                     const char* function, const char* argument) {
   if (!m.allFinite()) {
     throw InvalidArgument(std::string(function) + ": " + argument +
                           " has a non-finite entry (NaN or inf); refusing to plan a motion "
@@ -37,7 +37,7 @@ inline void requireFinite(const Eigen::Ref<const Eigen::MatrixXd>& m, const char
   }
 }
 
-inline Eigen::Isometry3d translation(const Eigen::Vector3d& t) {
+inline Eigen::Isometry3d pureTranslation(const Eigen::Vector3d& t) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = t;
   return T;
@@ -53,10 +53,10 @@ inline Eigen::Isometry3d translation(const Eigen::Vector3d& t) {
 inline Eigen::Isometry3d translateImage(const Eigen::Isometry3d& base_T_tool,
                                         const Eigen::Isometry3d& tool_T_image,
                                         const Eigen::Vector3d& t_image) {
-  detail::requireFinite(base_T_tool.matrix(), "translateImage", "base_T_tool");
-  detail::requireFinite(tool_T_image.matrix(), "translateImage", "tool_T_image");
-  detail::requireFinite(t_image, "translateImage", "t_image");
-  return base_T_tool * tool_T_image * detail::translation(t_image) * tool_T_image.inverse();
+  detail::requireFiniteMotionInput(base_T_tool.matrix(), "translateImage", "base_T_tool");
+  detail::requireFiniteMotionInput(tool_T_image.matrix(), "translateImage", "tool_T_image");
+  detail::requireFiniteMotionInput(t_image, "translateImage", "t_image");
+  return base_T_tool * tool_T_image * detail::pureTranslation(t_image) * tool_T_image.inverse();
 }
 
 /// The image translation t for translateImage that brings the AE from where it is seen now,
@@ -78,10 +78,10 @@ inline Eigen::Isometry3d rotateImageAboutPoint(const Eigen::Isometry3d& base_T_t
                                                const Eigen::Isometry3d& tool_T_image,
                                                const Eigen::Vector3d& p_image,
                                                const Eigen::Vector3d& theta_image) {
-  detail::requireFinite(base_T_tool.matrix(), "rotateImageAboutPoint", "base_T_tool");
-  detail::requireFinite(tool_T_image.matrix(), "rotateImageAboutPoint", "tool_T_image");
-  detail::requireFinite(p_image, "rotateImageAboutPoint", "p_image");
-  detail::requireFinite(theta_image, "rotateImageAboutPoint", "theta_image");
+  detail::requireFiniteMotionInput(base_T_tool.matrix(), "rotateImageAboutPoint", "base_T_tool");
+  detail::requireFiniteMotionInput(tool_T_image.matrix(), "rotateImageAboutPoint", "tool_T_image");
+  detail::requireFiniteMotionInput(p_image, "rotateImageAboutPoint", "p_image");
+  detail::requireFiniteMotionInput(theta_image, "rotateImageAboutPoint", "theta_image");
   Eigen::Isometry3d image_T_image_new = Eigen::Isometry3d::Identity();
   image_T_image_new.linear() = so3::exp(theta_image);
   // T(p) R T(p)^-1 = [R, p - R p; 0, 1]
@@ -121,11 +121,11 @@ inline TaughtFrame initialEstimateFromTaught(
     const Eigen::Vector3d& base_t_Py, const Eigen::Vector3d& tool_t_image_offset,
     const Eigen::Vector3d& base_up = Eigen::Vector3d::UnitZ()) {
   constexpr const char* kFn = "initialEstimateFromTaught";
-  detail::requireFinite(base_T_tool_O.matrix(), kFn, "base_T_tool_O");
-  detail::requireFinite(base_t_Px, kFn, "base_t_Px");
-  detail::requireFinite(base_t_Py, kFn, "base_t_Py");
-  detail::requireFinite(tool_t_image_offset, kFn, "tool_t_image_offset");
-  detail::requireFinite(base_up, kFn, "base_up");
+  detail::requireFiniteMotionInput(base_T_tool_O.matrix(), kFn, "base_T_tool_O");
+  detail::requireFiniteMotionInput(base_t_Px, kFn, "base_t_Px");
+  detail::requireFiniteMotionInput(base_t_Py, kFn, "base_t_Py");
+  detail::requireFiniteMotionInput(tool_t_image_offset, kFn, "tool_t_image_offset");
+  detail::requireFiniteMotionInput(base_up, kFn, "base_up");
   constexpr double kMinDistanceMm = 1.0;
   constexpr double kPi = 3.14159265358979323846;
   constexpr double kDeg = kPi / 180.0;
@@ -196,8 +196,9 @@ inline TaughtFrame initialEstimateFromTaught(
 inline Eigen::Isometry3d safeApproachWaypoint(
     const Eigen::Isometry3d& base_T_tool_goal, double clearance_mm,
     const Eigen::Vector3d& base_up = Eigen::Vector3d::UnitZ()) {
-  detail::requireFinite(base_T_tool_goal.matrix(), "safeApproachWaypoint", "base_T_tool_goal");
-  detail::requireFinite(base_up, "safeApproachWaypoint", "base_up");
+  detail::requireFiniteMotionInput(base_T_tool_goal.matrix(), "safeApproachWaypoint",
+                                   "base_T_tool_goal");
+  detail::requireFiniteMotionInput(base_up, "safeApproachWaypoint", "base_up");
   if (!std::isfinite(clearance_mm) || clearance_mm < 0.0) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.9g", clearance_mm);
