@@ -149,7 +149,7 @@ Matrix3<typename Derived::Scalar> exp(const Eigen::MatrixBase<Derived>& w) {
 /// With a = vee(R - R^T)/2 = sin(theta) n and c = (tr R - 1)/2 = cos(theta):
 /// - theta < pi/2 and |a| < kLogSeriesSwitch: w = a * theta/sin(theta), the factor by its
 ///   series in sin^2 (asin(s)/s = 1 + s^2/6 + 3 s^4/40 + 5 s^6/112; first omitted term
-///   35 s^8/1152 < 3e-18 at the switch); no square root, so Jets are finite at R = I.
+///   35 s^8/1152 ~ 3e-18 at the switch); no square root, so Jets are finite at R = I.
 /// - theta < pi/2 otherwise: theta = atan2(|a|, c), w = a theta/|a|.
 /// - theta >= pi/2: the antisymmetric part shrinks like sin(theta) and loses the axis, so
 ///   the axis n comes from the symmetric part R + R^T - 2cI = 2 (1 - cos theta) n n^T (its
