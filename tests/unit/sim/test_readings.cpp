@@ -172,3 +172,19 @@ TEST_CASE("a reading takes one frame of simulated time", "[sim][readings]") {
   }
   CHECK(world.clock().nowS() == Approx(t0 + 1.0));
 }
+
+TEST_CASE("a reading during a move sees the pose at its frame's time", "[sim][readings]") {
+  World world(quietConfig());
+  SimRobot& robot = world.robot();
+  robot.setTruePose(world.toolPoseSeeing({0.0, 0.0, 20.0}, lookingDown()));
+  // Move the image 10 mm along +y: the AE's image y goes from 0 to -10 mm (MATH.md Eq. 5).
+  const Eigen::Isometry3d goal = world.toolPoseSeeing({0.0, -10.0, 20.0}, lookingDown());
+  robot.beginMove(goal, robot.defaultLimits());
+  const AeReading r = world.ae().read(kTimeout);
+  const auto truth = world.lastReadingTruth();
+  CHECK(truth->base_T_tool_true.isApprox(robot.truePose()));
+  // One frame (1/30 s) into a 10 mm move, still accelerating at 500 mm/s^2: 0.5 a t^2.
+  CHECK(truth->p_image_true.y() == Approx(-0.5 * 500.0 * (1.0 / 30.0) * (1.0 / 30.0)));
+  CHECK(r.t_s == Approx(1.0 / 30.0));
+  CHECK(robot.isMoving());
+}

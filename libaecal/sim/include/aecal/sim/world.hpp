@@ -218,6 +218,7 @@ class World {
   void clearFaults();
 
   /// The World's generator (for callers that want draws in the same deterministic stream).
+  /// Not guarded by the World's mutex: use it from the thread that drives the World.
   std::mt19937_64& rng();
 
  private:
