@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version are "errors" with code 0; every real parse error is a usage error.
+    const int code = app.exit(e);
+    return code == 0 ? aecal::cli::kOk : aecal::cli::kUsage;
   } catch (const aecal::cli::Exit& e) {
     return e.code;
   } catch (const aecal::Error& e) {
