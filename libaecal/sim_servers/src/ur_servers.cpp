@@ -228,7 +228,7 @@ struct RtdeConn : std::enable_shared_from_this<RtdeConn> {
     switch (static_cast<rtde::PackageType>(pkg.type)) {
       case rtde::PackageType::RequestProtocolVersion: {
         const auto v = rtde::parseProtocolVersionRequest(pkg.payload);
-        const bool ok = v == 1 || v == 2;
+        const bool ok = v >= 1 && v <= srv.options.max_protocol_version;
         if (ok) version = v;
         send(rtde::PackageType::RequestProtocolVersion, rtde::acceptedReply(ok));
         return;
@@ -387,22 +387,20 @@ struct RtdeConn : std::enable_shared_from_this<RtdeConn> {
         return;
       }
       if (srv.options.drop_rtde_at_s && t >= *srv.options.drop_rtde_at_s) {
-        bool first = false;
+        // Close every connection before the first package stamped at or after the drop time.
+        std::vector<std::shared_ptr<RtdeConn>> conns;
         {
           std::lock_guard lk(srv.m);
-          first = !srv.dropped_at_time;
-          srv.dropped_at_time = true;
+          if (!srv.dropped_at_time) {
+            srv.dropped_at_time = true;
+            conns.assign(srv.rtde_conns.begin(), srv.rtde_conns.end());
+            srv.stats.dropped_clients += conns.size();
+          }
         }
-        if (first) {
-          asio::post(srv.io, [impl = &srv] {
-            std::vector<std::shared_ptr<RtdeConn>> conns;
-            {
-              std::lock_guard lk(impl->m);
-              conns.assign(impl->rtde_conns.begin(), impl->rtde_conns.end());
-              impl->stats.dropped_clients += conns.size();
-            }
-            for (auto& c : conns) c->close();
-          });
+        if (!conns.empty()) {
+          const auto keep = shared_from_this();
+          for (auto& c : conns) c->close();
+          return;
         }
       }
       std::vector<rtde::FieldValue> values;

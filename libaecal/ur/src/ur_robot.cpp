@@ -123,6 +123,8 @@ UrRobot::UrRobot(UrRobotOptions options)
         "program_start_timeout_s must be finite and > 0");
   }
   rtde_.connect();
+  // The stream is only useful once data flows: wait for the first sample.
+  rtde_.waitForNext(0, options_.io_timeout);
 }
 
 UrRobot::~UrRobot() = default;
@@ -296,7 +298,9 @@ std::optional<std::string> UrRobot::lastStopError() const {
 
 void UrRobot::reconnect() {
   dashboard_.disconnect();
+  const std::uint64_t seq = rtde_.latest() ? rtde_.latest()->sequence : 0;
   rtde_.reconnect();
+  rtde_.waitForNext(seq, options_.io_timeout);
 }
 
 }  // namespace aecal::ur

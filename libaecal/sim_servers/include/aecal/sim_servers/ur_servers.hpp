@@ -32,6 +32,9 @@ struct UrServersOptions {
   std::uint16_t rtde_port = 0;       ///< 0 = free port
   std::uint16_t secondary_port = 0;  ///< 0 = free port
   std::uint16_t dashboard_port = 0;  ///< 0 = free port
+  /// Highest RTDE protocol version accepted (2; 1 behaves like an old controller that refuses
+  /// v2, so clients must fall back).
+  int max_protocol_version = 2;
   /// Fault injection: output names answered IN_USE (as if another client owned them).
   std::vector<std::string> rtde_in_use_outputs;
   /// Fault injection: close every RTDE connection when simulated time reaches this [s].

@@ -1,0 +1,12 @@
+# aecal-sim: the simulated world as a separate process, speaking the real interfaces on
+# 127.0.0.1 (RTDE, URScript secondary interface, dashboard; the AE board on a pty).
+if(NOT TARGET aecal::sim_servers)
+  return()
+endif()
+add_executable(aecal-sim main.cpp)
+target_link_libraries(aecal-sim PRIVATE aecal::sim_servers CLI11::CLI11 fmt::fmt
+  nlohmann_json::nlohmann_json aecal_warnings)
+if(TARGET aecal::serial_ae)
+  target_compile_definitions(aecal-sim PRIVATE AECAL_SIM_HAVE_PTY_AE=1)
+endif()
+install(TARGETS aecal-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

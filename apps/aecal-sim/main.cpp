@@ -1,0 +1,210 @@
+// aecal-sim: the simulated UR5 and AE board behind the bytes of the real interfaces.
+//
+// Serves on 127.0.0.1: RTDE (default 30004), the URScript secondary interface (30002), the
+// dashboard server (29999) and, with aecal::serial_ae, the AE board on a pseudo-terminal. Prints
+// one "key=value" line per endpoint, then "ready", and runs until SIGINT/SIGTERM or --duration.
+
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include <fmt/core.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "aecal/core/error.hpp"
+#include "aecal/sim/config.hpp"
+#include "aecal/sim/faults.hpp"
+#include "aecal/sim_servers/sim_controller.hpp"
+#include "aecal/sim_servers/ur_servers.hpp"
+#ifdef AECAL_SIM_HAVE_PTY_AE
+#include "aecal/sim_servers/pty_ae_server.hpp"
+#endif
+
+namespace {
+
+struct Args {
+  std::string bind = "127.0.0.1";
+  int rtde_port = 30004;
+  int secondary_port = 30002;
+  int dashboard_port = 29999;
+  double time_scale = 1.0;
+  bool cb3 = false;
+  bool local_control = false;
+  double unlock_delay_s = 5.0;
+  std::uint64_t seed = 1;
+  std::string config_path;
+  std::optional<double> protective_stop_at_s;
+  std::optional<double> drop_rtde_at_s;
+  std::optional<double> ae_unplug_at_s;
+  double ae_unplug_for_s = 0.0;
+  bool no_ae = false;
+  std::string ae_link;
+  double duration_s = 0.0;
+};
+
+aecal::sim::SimConfig loadConfig(const Args& a) {
+  aecal::sim::SimConfig c;
+  if (!a.config_path.empty()) {
+    std::ifstream in(a.config_path);
+    if (!in) throw aecal::IoError("cannot open simulator config '" + a.config_path + "'");
+    nlohmann::json j;
+    try {
+      in >> j;
+    } catch (const nlohmann::json::exception& e) {
+      throw aecal::IoError("simulator config '" + a.config_path + "' is not JSON: " + e.what());
+    }
+    c = j.get<aecal::sim::SimConfig>();
+  }
+  c.seed = a.seed;
+  if (a.ae_unplug_at_s) {
+    c.faults.push_back(aecal::sim::Fault::byTime(aecal::sim::FaultKind::AeUnplugged,
+                                                 *a.ae_unplug_at_s, a.ae_unplug_for_s));
+  }
+  return c;
+}
+
+std::uint16_t port(int p, const char* what) {
+  if (p < 0 || p > 65535) {
+    throw aecal::InvalidArgument(fmt::format("--{} {} is not a TCP port (0 = free port)", what, p));
+  }
+  return static_cast<std::uint16_t>(p);
+}
+
+int run(const Args& a) {
+  using namespace aecal::sim_servers;
+  SimControllerOptions copt;
+  copt.time_scale = a.time_scale;
+  copt.e_series = !a.cb3;
+  copt.remote_control = !a.local_control;
+  copt.unlock_delay_s = a.unlock_delay_s;
+  SimController controller(loadConfig(a), copt);
+  if (a.protective_stop_at_s) controller.scheduleProtectiveStop(*a.protective_stop_at_s);
+
+  UrServersOptions sopt;
+  sopt.bind_address = a.bind;
+  sopt.rtde_port = port(a.rtde_port, "rtde-port");
+  sopt.secondary_port = port(a.secondary_port, "secondary-port");
+  sopt.dashboard_port = port(a.dashboard_port, "dashboard-port");
+  sopt.drop_rtde_at_s = a.drop_rtde_at_s;
+  UrServers servers(controller, sopt);
+
+  fmt::print("aecal-sim: simulated UR5 ({}, RTDE up to {:.0f} Hz), time x{}, seed {}\n",
+             a.cb3 ? "CB3" : "e-Series", controller.maxFrequencyHz(), a.time_scale, a.seed);
+  fmt::print("rtde_port={}\nsecondary_port={}\ndashboard_port={}\n", servers.rtdePort(),
+             servers.secondaryPort(), servers.dashboardPort());
+#ifdef AECAL_SIM_HAVE_PTY_AE
+  std::unique_ptr<PtyAeServer> ae;
+  if (!a.no_ae) {
+    PtyAeServerOptions aopt;
+    aopt.frame_rate_hz = controller.world().config().ae.frame_period_s > 0
+                             ? a.time_scale / controller.world().config().ae.frame_period_s
+                             : 30.0;
+    aopt.link_path = a.ae_link;
+    // Called at the first plug (construction) and after every replug / unplug.
+    aopt.on_plug = [](const std::string& path) {
+      fmt::print("ae_pty={}\n", path.empty() ? "(unplugged)" : path);
+      std::fflush(stdout);
+    };
+    ae = std::make_unique<PtyAeServer>(controller.world().ae(), aopt, &controller.worldMutex());
+    if (!a.ae_link.empty()) fmt::print("ae_link={}\n", a.ae_link);
+    ae->start();
+  }
+#else
+  if (!a.no_ae) fmt::print("ae_pty=(not built: aecal::serial_ae missing)\n");
+#endif
+  fmt::print("ready\n");
+  std::fflush(stdout);
+
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  if (a.duration_s > 0) {
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(a.duration_s);
+    ts.tv_nsec = static_cast<long>((a.duration_s - static_cast<double>(ts.tv_sec)) * 1e9);
+    sigtimedwait(&set, nullptr, &ts);
+  } else {
+    int sig = 0;
+    sigwait(&set, &sig);
+  }
+#ifdef AECAL_SIM_HAVE_PTY_AE
+  if (ae) ae->stop();
+#endif
+  servers.stop();
+  const auto st = servers.rtdeStats();
+  fmt::print("aecal-sim: stopped; {} RTDE connections, {} data packages, {} programs run\n",
+             st.connections, st.data_packages, controller.programsAccepted());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Block the stop signals before any thread starts, so only sigwait() receives them.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+
+  Args a;
+  CLI::App app{
+      "aecal-sim: a simulated UR5 with a probe over a water tank and an Active Echo board,\n"
+      "served on the real interfaces: RTDE (protocol v1/v2), the URScript secondary interface\n"
+      "(movel, movej with a pose, stopl, def/end programs), the dashboard server, and the AE\n"
+      "board on a pseudo-terminal. Port 0 picks a free port; the chosen ports are printed as\n"
+      "key=value lines, then 'ready'. Times are simulated seconds since start.",
+      "aecal-sim"};
+  app.add_option("--bind", a.bind, "Address to listen on (keep the loopback default)")
+      ->capture_default_str();
+  app.add_option("--rtde-port", a.rtde_port, "RTDE port (0 = free)")->capture_default_str();
+  app.add_option("--secondary-port", a.secondary_port, "URScript secondary interface port")
+      ->capture_default_str();
+  app.add_option("--dashboard-port", a.dashboard_port, "Dashboard server port")
+      ->capture_default_str();
+  app.add_option("--time-scale", a.time_scale, "Simulated seconds per wall second, (0, 100]")
+      ->capture_default_str();
+  app.add_flag("--cb3", a.cb3, "Behave as a CB3 controller (URControl 3.x, RTDE <= 125 Hz)");
+  app.add_flag("--local-control", a.local_control,
+               "Not in remote control: programs on the secondary interface are ignored");
+  app.add_option("--unlock-delay", a.unlock_delay_s,
+                 "Seconds after a protective stop before 'unlock protective stop' succeeds")
+      ->capture_default_str();
+  app.add_option("--seed", a.seed, "Random seed of the simulated world")->capture_default_str();
+  app.add_option("--config", a.config_path, "Simulator parameters (JSON; see aecal simulate)");
+  app.add_option("--protective-stop-at", a.protective_stop_at_s,
+                 "Fault: protective stop at this simulated time [s]");
+  app.add_option("--drop-rtde-at", a.drop_rtde_at_s,
+                 "Fault: close every RTDE connection at this simulated time [s]");
+  app.add_option("--ae-unplug-at", a.ae_unplug_at_s, "Fault: unplug the AE board at [s]");
+  app.add_option("--ae-unplug-for", a.ae_unplug_for_s, "... for this long [s] (0 = for good)")
+      ->capture_default_str();
+  app.add_flag("--no-ae", a.no_ae, "Do not serve the AE board");
+  app.add_option("--ae-link", a.ae_link,
+                 "Keep a symlink at this path pointing to the AE pty (stable name across replugs)");
+  app.add_option("--duration", a.duration_s,
+                 "Exit after this many wall seconds (0 = run until "
+                 "SIGINT/SIGTERM)")
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return run(a);
+  } catch (const aecal::Error& e) {
+    std::fflush(stdout);
+    fmt::print(stderr, "aecal-sim: error: {}\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    fmt::print(stderr, "aecal-sim: internal error: {}\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,15 @@
+# Integration tests across sockets and processes: the real adapters against the simulator's
+# servers on 127.0.0.1, on free ports (port 0), started in a thread or as the aecal-sim process.
+if(TARGET aecal::ur AND TARGET aecal::sim_servers)
+  file(GLOB integration_ur_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ur_*.cpp)
+  if(integration_ur_sources)
+    aecal_test(NAME integration_ur_tests SOURCES ${integration_ur_sources}
+      LIBS aecal::ur aecal::sim_servers)
+    target_compile_definitions(integration_ur_tests PRIVATE ASIO_STANDALONE ASIO_NO_DEPRECATED)
+    if(TARGET aecal-sim)
+      add_dependencies(integration_ur_tests aecal-sim)
+      target_compile_definitions(integration_ur_tests PRIVATE
+        AECAL_SIM_EXE="$<TARGET_FILE:aecal-sim>")
+    endif()
+  endif()
+endif()

@@ -1,0 +1,60 @@
+#pragma once
+// A simulated controller with its three servers on free loopback ports, in this process.
+
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "aecal/sim/config.hpp"
+#include "aecal/sim_servers/sim_controller.hpp"
+#include "aecal/sim_servers/ur_servers.hpp"
+#include "aecal/ur/rtde_client.hpp"
+#include "aecal/ur/ur_robot.hpp"
+
+namespace aecal::test {
+
+struct UrBench {
+  explicit UrBench(sim_servers::SimControllerOptions copt = defaultControllerOptions(),
+                   sim_servers::UrServersOptions sopt = {})
+      : controller(quietConfig(), copt), servers(controller, sopt) {}
+
+  static sim_servers::SimControllerOptions defaultControllerOptions() {
+    sim_servers::SimControllerOptions o;
+    o.unlock_delay_s = 0.0;  // tests unlock at once
+    return o;
+  }
+  /// Default world with its seed fixed.
+  static sim::SimConfig quietConfig() {
+    sim::SimConfig c;
+    c.seed = 7;
+    return c;
+  }
+
+  ur::RtdeClientOptions rtdeOptions(double frequency_hz = 0.0) const {
+    ur::RtdeClientOptions o;
+    o.port = servers.rtdePort();
+    o.frequency_hz = frequency_hz;
+    return o;
+  }
+  ur::UrRobotOptions robotOptions() const {
+    ur::UrRobotOptions o;
+    o.rtde_port = servers.rtdePort();
+    o.secondary_port = servers.secondaryPort();
+    o.dashboard_port = servers.dashboardPort();
+    return o;
+  }
+  /// The arm's executed pose [mm], from the world's ground truth.
+  Eigen::Isometry3d truePose() {
+    std::lock_guard lk(controller.worldMutex());
+    return controller.world().robot().truePose();
+  }
+
+  sim_servers::SimController controller;
+  sim_servers::UrServers servers;
+};
+
+inline double secondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace aecal::test
