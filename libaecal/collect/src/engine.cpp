@@ -4,11 +4,14 @@
 #include <cmath>
 #include <deque>
 
+#include <Eigen/SVD>
+
 #include <fmt/format.h>
 
 #include "aecal/core/closed_form.hpp"
 #include "aecal/core/error.hpp"
-#include "core_shim.hpp"
+#include "aecal/core/localisation.hpp"
+#include "aecal/core/motion.hpp"
 #if AECAL_COLLECT_HAVE_CERES
 #include "aecal/ceres/refine.hpp"
 #endif
@@ -134,6 +137,7 @@ struct Collector::Impl {
   std::vector<JournalObservation> recorded;
   std::optional<CalibrationResult> estimate;
   std::deque<double> misses_mm;  ///< recent |found - expected| along the search axis
+  std::vector<std::pair<double, double>> sigma_at_depth;  ///< fitted (depth, beam sigma) [mm]
 
   // Per run() call.
   const std::atomic<bool>* stop_flag = nullptr;
@@ -229,6 +233,29 @@ struct Collector::Impl {
     }
   }
 
+  /// Mean of opt.pose_samples reported poses (translation mean, rotation re-orthonormalised).
+  Eigen::Isometry3d averagedPose() {
+    const int n = std::max(1, opt.pose_samples);
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Isometry3d p = pose();
+      t += p.translation() / n;
+      R += p.linear() / n;
+    }
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d Rn = svd.matrixU() * svd.matrixV().transpose();
+    if (Rn.determinant() < 0) {
+      Eigen::Matrix3d U = svd.matrixU();
+      U.col(2) *= -1;
+      Rn = U * svd.matrixV().transpose();
+    }
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Rn;
+    T.translation() = t;
+    return T;
+  }
+
   /// The next valid AE frame (ES in [1, ntotal], DLY >= 0, TC >= 0).
   AeReading readValid() {
     for (int attempt = 0; attempt < opt.max_invalid_readings; ++attempt) {
@@ -258,12 +285,12 @@ struct Collector::Impl {
     const Eigen::Isometry3d now = pose();
     const double angle = Eigen::AngleAxisd(now.linear().transpose() * goal.linear()).angle();
     const double dist = (now.translation() - goal.translation()).norm();
-    if (angle < 1e-4 && dist < 1e-3) return;  // already there
+    if (angle < 1e-3 && dist < 0.2) return;  // already there (within the reported-pose noise)
     const bool rotating = angle > 0.5 * M_PI / 180.0;
     progress.phase = Phase::Moving;
     report(Phase::Moving);
     if (!opt.raise_only_when_rotating || rotating)
-      move(raisedWaypoint(goal, opt.clearance_mm, teach.base_up));
+      move(safeApproachWaypoint(goal, opt.clearance_mm, teach.base_up));
     move(goal);
   }
 
@@ -273,16 +300,21 @@ struct Collector::Impl {
     Axis(Impl& impl, const Eigen::Isometry3d& start_cmd, double gap_mm, double depth_mm)
         : impl_(impl), start_cmd_(start_cmd) {
       X_ = impl.frame.tool_T_image;
-      start_rep_ = impl.pose();
+      start_rep_ = impl.averagedPose();
       q_image_ = Eigen::Vector3d(0.0, gap_mm, depth_mm);
     }
     double moveTo(double s_mm) override {
       impl_.move(translateImage(start_cmd_, X_, Eigen::Vector3d(0.0, s_mm, 0.0)));
       readings_.clear();
-      // Where the AE (assumed at q in the start image) now is: the measured progress along y.
-      const Eigen::Isometry3d now = impl_.pose();
-      const Eigen::Vector3d p = (now * X_).inverse() * (start_rep_ * X_ * q_image_);
-      return q_image_.y() - p.y();
+      // Where the AE (assumed at q in the start image) now is: the measured progress along y,
+      // averaged over a few reported poses (the controller streams them; each is noisy).
+      double sum = 0;
+      const int n = std::max(1, impl_.opt.pose_samples);
+      for (int k = 0; k < n; ++k) {
+        const Eigen::Isometry3d now = impl_.pose();
+        sum += q_image_.y() - ((now * X_).inverse() * (start_rep_ * X_ * q_image_)).y();
+      }
+      return sum / n;
     }
     double readTc(int reads) override {
       readings_.clear();
@@ -311,10 +343,10 @@ struct Collector::Impl {
     AeReading reading;
   };
   SearchResult searchHere(const Eigen::Isometry3d& start_cmd, double gap_mm, double depth_mm,
-                          const std::string& where) {
+                          const std::string& where, const SearchOptions& search_options) {
     Axis axis(*this, start_cmd, gap_mm, depth_mm);
     report(Phase::Searching);
-    SearchOutcome out = search->search(axis, opt.search);
+    SearchOutcome out = search->search(axis, search_options);
     if (!out.found)
       throw Pause{Status::NotFound, fmt::format("{}: {}", where, out.message),
                   "adjust the AE sensitivity or the probe, then resume (the search starts "
@@ -338,7 +370,7 @@ struct Collector::Impl {
     JournalObservation jo;
     jo.target = target;
     Observation& ob = jo.observation;
-    ob.base_T_tool = pose();
+    ob.base_T_tool = averagedPose();
     ob.reading = sr.reading;
     try {
       ob.p_image = localise(sr.reading, opt.probe);
@@ -359,10 +391,27 @@ struct Collector::Impl {
     return jo;
   }
 
-  double currentGap() const {
+  /// Beam width fitted at the depth nearest to `depth_mm` (within 5 mm), or 0 if none.
+  double sigmaHint(double depth_mm) const {
+    double best = 0, best_dz = 5.0;
+    for (const auto& [z, sigma] : sigma_at_depth) {
+      if (std::abs(z - depth_mm) <= best_dz) {
+        best_dz = std::abs(z - depth_mm);
+        best = sigma;
+      }
+    }
+    return best;
+  }
+
+  /// The adjust gap. Paper: fixed. Fast: start on the near flank of the beam (sqrt(2) sigma
+  /// before the predicted mid-plane, where a sample tells most about the peak) plus a margin
+  /// of adaptive_gap_factor times the largest of the last three misses of the prediction.
+  double currentGap(double depth_mm) const {
     if (!opt.adaptive_gap || misses_mm.empty()) return opt.adjust_gap_mm;
     const double worst = *std::max_element(misses_mm.begin(), misses_mm.end());
-    return std::clamp(opt.adaptive_gap_margin_mm + opt.adaptive_gap_factor * worst,
+    const double sigma =
+        sigmaHint(depth_mm) > 0 ? sigmaHint(depth_mm) : opt.search.fast_beam_sigma_mm;
+    return std::clamp(std::sqrt(2.0) * sigma + opt.adaptive_gap_factor * worst,
                       opt.adaptive_gap_min_mm, opt.adjust_gap_mm);
   }
 
@@ -380,7 +429,8 @@ struct Collector::Impl {
     const double t1 = clock.nowS();
     // The user taught O with the AE ahead along +y at an unknown distance: no gap, and the
     // expected depth is unknown (20 mm is the middle of the image).
-    const SearchResult sr = searchHere(teach.base_T_tool_O, 0.0, 20.0, "origin search at O");
+    const SearchResult sr =
+        searchHere(teach.base_T_tool_O, 0.0, 20.0, "origin search at O", opt.search);
     JournalObservation jo = makeObservation(-1, sr, "origin", t1 - t0, clock.nowS() - t1);
     journal.writeOrigin(jo);
     setOriginFrame(jo);
@@ -391,19 +441,38 @@ struct Collector::Impl {
     progress.k = k + 1;
     progress.label = target.label;
     const double t0 = clock.nowS();
-    const double gap = currentGap();
+    const double depth = target.ae_xz_mm.y();
+    double gap = currentGap(depth);
+    SearchOptions search_options = opt.search;
+    search_options.fast_sigma_hint_mm = sigmaHint(depth);
     const Eigen::Isometry3d goal = planTargetPose(frame, target);
-    const Eigen::Isometry3d start = searchStartPose(goal, frame.tool_T_image, gap);
-    approach(start);
-    const double t1 = clock.nowS();
-    const SearchResult sr = searchHere(
-        start, gap, target.ae_xz_mm.y(),
-        fmt::format("target {} of {} ({})", k + 1, protocol.targets.size(), target.label));
+    const std::string where =
+        fmt::format("target {} of {} ({})", k + 1, protocol.targets.size(), target.label);
+    approach(searchStartPose(goal, frame.tool_T_image, gap));
+    double t1 = clock.nowS();
+    SearchResult sr;
+    try {
+      sr = searchHere(searchStartPose(goal, frame.tool_T_image, gap), gap, depth, where,
+                      search_options);
+    } catch (const Pause& p) {
+      // A learned gap smaller than the paper's may have put the AE behind the search path:
+      // retry once from the paper's gap before asking the user.
+      if (p.status != Status::NotFound || !(gap < opt.adjust_gap_mm)) throw;
+      gap = opt.adjust_gap_mm;
+      approach(searchStartPose(goal, frame.tool_T_image, gap));
+      t1 = clock.nowS();
+      sr = searchHere(searchStartPose(goal, frame.tool_T_image, gap), gap, depth, where,
+                      search_options);
+    }
     JournalObservation jo =
         makeObservation(static_cast<int>(k), sr, target.label, t1 - t0, clock.nowS() - t1);
+    jo.cost.gap_mm = gap;
+    jo.cost.estimate_used = estimate.has_value();
     journal.writeObservation(jo);
     recorded.push_back(std::move(jo));
     misses_mm.push_back(std::abs(sr.outcome.s_best_mm - gap));
+    if (sr.outcome.fitted_sigma_mm > 0)
+      sigma_at_depth.emplace_back(depth, sr.outcome.fitted_sigma_mm);
     if (misses_mm.size() > 3) misses_mm.pop_front();
     report(Phase::Recording, sr.outcome.tc_best);
     updateEstimate();

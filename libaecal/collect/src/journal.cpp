@@ -131,7 +131,9 @@ json observationToJson(const JournalObservation& o, const char* type) {
               {"reads", o.cost.reads},
               {"duration_s", o.cost.duration_s},
               {"approach_s", o.cost.approach_s},
-              {"fitted_sigma_mm", o.cost.fitted_sigma_mm}}}};
+              {"fitted_sigma_mm", o.cost.fitted_sigma_mm},
+              {"gap_mm", o.cost.gap_mm},
+              {"estimate_used", o.cost.estimate_used}}}};
   if (ob.reading) j["reading"] = readingToJson(*ob.reading);
   return j;
 }
@@ -154,6 +156,8 @@ JournalObservation observationFromJson(const json& j) {
   o.cost.duration_s = c.at("duration_s").get<double>();
   o.cost.approach_s = c.at("approach_s").get<double>();
   o.cost.fitted_sigma_mm = c.value("fitted_sigma_mm", 0.0);
+  o.cost.gap_mm = c.value("gap_mm", 0.0);
+  o.cost.estimate_used = c.value("estimate_used", false);
   return o;
 }
 

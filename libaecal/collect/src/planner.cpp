@@ -1,27 +1,8 @@
 #include "aecal/collect/planner.hpp"
 
-#include "aecal/core/se3.hpp"
+#include "aecal/core/motion.hpp"
 
 namespace aecal::collect {
-
-Eigen::Isometry3d translateImage(const Eigen::Isometry3d& base_T_tool,
-                                 const Eigen::Isometry3d& tool_T_image,
-                                 const Eigen::Vector3d& t_image) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = t_image;
-  return base_T_tool * tool_T_image * T * tool_T_image.inverse();
-}
-
-Eigen::Isometry3d rotateImageAboutPoint(const Eigen::Isometry3d& base_T_tool,
-                                        const Eigen::Isometry3d& tool_T_image,
-                                        const Eigen::Vector3d& p_image,
-                                        const Eigen::Vector3d& theta_image) {
-  Eigen::Isometry3d Tp = Eigen::Isometry3d::Identity();
-  Tp.translation() = p_image;
-  Eigen::Isometry3d R = Eigen::Isometry3d::Identity();
-  R.linear() = so3::exp(theta_image);
-  return base_T_tool * tool_T_image * Tp * R * Tp.inverse() * tool_T_image.inverse();
-}
 
 Eigen::Isometry3d planTargetPose(const PlanningFrame& f, const ProtocolTarget& target) {
   const Eigen::Vector3d p_curr =
@@ -36,13 +17,6 @@ Eigen::Isometry3d planTargetPose(const PlanningFrame& f, const ProtocolTarget& t
 Eigen::Isometry3d searchStartPose(const Eigen::Isometry3d& base_T_tool_goal,
                                   const Eigen::Isometry3d& tool_T_image, double gap_mm) {
   return translateImage(base_T_tool_goal, tool_T_image, Eigen::Vector3d(0.0, -gap_mm, 0.0));
-}
-
-Eigen::Isometry3d raisedWaypoint(const Eigen::Isometry3d& base_T_tool_goal, double clearance_mm,
-                                 const Eigen::Vector3d& base_up) {
-  Eigen::Isometry3d w = base_T_tool_goal;
-  w.translation() += clearance_mm * base_up.normalized();
-  return w;
 }
 
 }  // namespace aecal::collect

@@ -81,7 +81,8 @@ std::string notFoundMessage(const SearchOutcome& o, double limit_mm) {
 void validate(const SearchOptions& o) {
   if (!(o.limit_mm > 0) || !(o.coarse_step_mm > 0) || !(o.fine_step_mm > 0) || o.fine_samples < 2 ||
       o.paper_reads_per_sample < 1 || o.fast_reads_per_sample < 1 || !(o.fast_beam_sigma_mm > 0) ||
-      !(o.fast_tolerance_mm > 0) || o.fast_max_samples < 3 || !(o.paper_last_halved_step_mm > 0)) {
+      !(o.fast_accept_mm > 0) || !(o.fast_recommand_mm > 0) || o.fast_sigma_hint_mm < 0 ||
+      o.fast_max_samples < 3 || !(o.paper_last_halved_step_mm > 0)) {
     throw InvalidArgument(
         fmt::format("SearchOptions: every length must be > 0, fine_samples >= 2, reads >= 1 and "
                     "fast_max_samples >= 3 (limit_mm={}, coarse_step_mm={}, fine_step_mm={}, "
@@ -205,7 +206,10 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
   SearchOutcome out;
   Sampler sampler(axis, out);
   const int reads = opt.fast_reads_per_sample;
-  const double sigma0 = sigma_mm_ > 0 ? sigma_mm_ : opt.fast_beam_sigma_mm;
+  const double sigma0 = opt.fast_sigma_hint_mm > 0 ? opt.fast_sigma_hint_mm
+                        : sigma_mm_ > 0            ? sigma_mm_
+                                                   : opt.fast_beam_sigma_mm;
+  const double flank = std::sqrt(2.0) * sigma0;
 
   // 1. Coarse steps until the beam is lit.
   double s = 0;
@@ -221,17 +225,20 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
   }
   const double s_lit = sampler.commanded();
   const int budget = static_cast<int>(out.samples.size()) + opt.fast_max_samples;
+  auto room = [&] { return static_cast<int>(out.samples.size()) < budget; };
 
-  // 2. A second lit sample one sigma further gives a first peak estimate with the prior width.
-  //    If it is dark (beam edge seen from the far side), look one sigma back instead.
-  AxisSample second = sampler.at(s_lit + sigma0, reads);
-  if (!(second.tc > 0)) sampler.at(s_lit - sigma0, reads);
+  // 2. The far flank: the first TC says how far below the peak we are (with the remembered A),
+  //    the search direction says on which side (+s).
+  double to_peak = flank;
+  if (peak_tc_ > first.tc)
+    to_peak = std::min(sigma0 * std::sqrt(2.0 * std::log(peak_tc_ / first.tc)), 2.5 * sigma0);
+  AxisSample second = sampler.at(s_lit + to_peak + flank, reads);
+  if (!(second.tc > 0)) {
+    // Dark: the peak lies between, or we started on the far flank; look back.
+    second = sampler.at(s_lit - flank, reads);
+  }
 
-  // 3. Sample the flanks of the current estimate, where a sample tells most about the peak
-  //    position (|s - mu| = sqrt(2) sigma maximises (s - mu)^2 TC(s) for a Gaussian), refit,
-  //    until the estimate settles.
-  double mu_prev = std::numeric_limits<double>::quiet_NaN();
-  GaussianFit fit = fitGaussian(out.samples, sigma0);
+  // 3. Move to the fitted peak until the refit agrees with where the probe is.
   auto lo_hi = [&]() {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const auto& a : out.samples)
@@ -241,35 +248,61 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
       }
     return std::pair{lo, hi};
   };
-  while (static_cast<int>(out.samples.size()) < budget) {
+  GaussianFit fit = fitGaussian(out.samples, sigma0);
+  AxisSample here = out.samples.back();
+  bool accepted = false;
+  int peak_visits = 0;
+  int dark_below = 0, dark_above = 0;
+  while (room()) {
     const auto [lo, hi] = lo_hi();
     if (!fit.ok) {
       // Monotone so far: walk towards the brighter end.
-      double tc_at_lo = 0, tc_at_hi = 0;
+      double tc_lo = 0, tc_hi = 0;
       for (const auto& a : out.samples) {
-        if (a.s_mm == lo) tc_at_lo = a.tc;
-        if (a.s_mm == hi) tc_at_hi = a.tc;
+        if (a.s_mm == lo) tc_lo = a.tc;
+        if (a.s_mm == hi) tc_hi = a.tc;
       }
-      sampler.at(tc_at_hi >= tc_at_lo ? hi + sigma0 : lo - sigma0, reads);
+      here = sampler.at(tc_hi >= tc_lo ? hi + flank : lo - flank, reads);
       fit = fitGaussian(out.samples, sigma0);
       continue;
     }
-    // Do not extrapolate far from the data: the model is only trusted near the samples.
+    // The model is trusted only near the data: no far extrapolation.
     const double mu = std::clamp(fit.mu_mm, lo - 2 * sigma0, hi + 2 * sigma0);
-    if (std::isfinite(mu_prev) && std::abs(mu - mu_prev) < opt.fast_tolerance_mm) break;
-    mu_prev = mu;
     const double sig = std::clamp(fit.sigma_mm, 0.5 * sigma0, 2.0 * sigma0);
-    const double d = std::sqrt(2.0) * sig;
-    for (double target : {mu - d, mu + d}) {
-      bool near_existing = false;
-      for (const auto& a : out.samples)
-        if (std::abs(a.s_mm - target) < 0.25 * sig) near_existing = true;
-      if (!near_existing && static_cast<int>(out.samples.size()) < budget)
-        sampler.at(target, reads);
+    // Peak position and width trade off unless both flanks are sampled: make sure a lit
+    // sample lies at least sigma / 2 on each side of the peak.
+    bool below = false, above = false;
+    for (const auto& a : out.samples) {
+      if (!(a.tc > 0)) continue;
+      below = below || a.s_mm < mu - 0.5 * sig;
+      above = above || a.s_mm > mu + 0.5 * sig;
     }
+    if (!below || !above) {
+      // A dark flank sample means the beam is narrower (or dimmer) than assumed: halve the
+      // distance on that side each time.
+      int& dark = below ? dark_above : dark_below;
+      const double d = std::sqrt(2.0) * sig * std::pow(0.5, dark);
+      here = sampler.at(below ? mu + d : mu - d, reads);
+      if (!(here.tc > 0)) ++dark;
+      fit = fitGaussian(out.samples, sigma0);
+      continue;
+    }
+    if (here.tc > 0 && std::abs(mu - here.s_mm) <= opt.fast_accept_mm && out.samples.size() >= 3) {
+      accepted = true;
+      break;
+    }
+    if (peak_visits == 2) break;  // the fit is as good as the noise allows: go there, stop
+    here = sampler.at(mu, reads);
+    ++peak_visits;
     fit = fitGaussian(out.samples, sigma0);
   }
-  if (!fit.ok) {
+  if (fit.ok && !(here.tc > 0)) {
+    // Out of budget on a dark position: one last look at the fitted peak.
+    const auto [lo, hi] = lo_hi();
+    here = sampler.at(std::clamp(fit.mu_mm, lo - sigma0, hi + sigma0), reads);
+    accepted = here.tc > 0;
+  }
+  if (!fit.ok || !(here.tc > 0)) {
     out.message = fmt::format(
         "TC did not form a peak along the image y axis after {} positions (last TC {:.0f}): "
         "the AE signal is unstable; check the AE board's threshold and that nothing moves in "
@@ -277,29 +310,31 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
         out.samples.size(), out.samples.back().tc);
     return out;
   }
-
-  // 4. Move to the peak, read there (confirmation, and the sample joins the fit).
-  const auto [lo, hi] = lo_hi();
-  double mu = std::clamp(fit.mu_mm, lo - sigma0, hi + sigma0);
-  AxisSample at_peak = sampler.at(mu, reads);
-  const GaussianFit refit = fitGaussian(out.samples, sigma0);
-  if (refit.ok && std::abs(refit.mu_mm - mu) > opt.fast_tolerance_mm) {
-    mu = std::clamp(refit.mu_mm, lo - sigma0, hi + sigma0);
-    at_peak = sampler.at(mu, reads);
+  if (!accepted) {
+    // Out of budget: go to the last fit's peak.
+    const auto [lo, hi] = lo_hi();
+    here = sampler.at(std::clamp(fit.mu_mm, lo - sigma0, hi + sigma0), reads);
   }
-  // The arm lands within its repeatability of the command: if it reports a position further
-  // than the tolerance from the peak, command it again (twice at most).
-  for (int k = 0; k < 2 && std::abs(at_peak.s_mm - mu) > opt.fast_tolerance_mm; ++k) {
-    sampler.recommand();
-    at_peak = sampler.at(sampler.commanded(), reads);
+  // 4. The arm lands within its repeatability of a command: if it reports a position further
+  //    than fast_recommand_mm from the peak, command it again (twice at most).
+  const double mu = std::clamp(fit.mu_mm, here.s_mm - 1.0, here.s_mm + 1.0);
+  for (int k = 0; k < 2 && std::abs(here.s_mm - mu) > opt.fast_recommand_mm; ++k) {
+    if (std::abs(sampler.commanded() - mu) > 1e-9) {
+      here = sampler.at(mu, reads);
+    } else {
+      sampler.recommand();
+      here = sampler.at(sampler.commanded(), reads);
+    }
   }
-  if (refit.ok)
+  if (fit.ok && out.samples.size() >= 3) {
     sigma_mm_ =
-        std::clamp(refit.sigma_mm, 0.25 * opt.fast_beam_sigma_mm, 4.0 * opt.fast_beam_sigma_mm);
+        std::clamp(fit.sigma_mm, 0.25 * opt.fast_beam_sigma_mm, 4.0 * opt.fast_beam_sigma_mm);
+    peak_tc_ = fit.peak_tc;
+  }
   out.found = true;
-  out.s_best_mm = sampler.commanded();
-  out.tc_best = at_peak.tc;
-  out.fitted_sigma_mm = refit.ok ? refit.sigma_mm : fit.sigma_mm;
+  out.s_best_mm = here.s_mm;
+  out.tc_best = here.tc;
+  out.fitted_sigma_mm = fit.sigma_mm;
   return out;
 }
 

@@ -74,12 +74,13 @@ struct CollectOptions {
   SearchOptions search;
   /// Paper adjust gap: before each search the image is moved by (0, -gap, 0) [mm].
   double adjust_gap_mm = 5.0;
-  /// Learn the gap from the misses of the previous searches: gap = clamp(margin + factor *
-  /// largest recent |miss|, min, adjust_gap_mm). Off for "paper".
+  /// Learn the gap: gap = clamp(sqrt(2) sigma + factor * largest of the last three misses,
+  /// min, adjust_gap_mm), sigma the beam width fitted at a similar depth, a miss the distance
+  /// between the predicted and the found mid-plane. If the AE is not found from a learned gap,
+  /// the search is retried once from adjust_gap_mm. Off for "paper".
   bool adaptive_gap = true;
-  double adaptive_gap_min_mm = 1.5;
-  double adaptive_gap_factor = 3.0;
-  double adaptive_gap_margin_mm = 1.0;
+  double adaptive_gap_min_mm = 0.5;
+  double adaptive_gap_factor = 2.0;
   /// Safe approach: raise by this much above the search start, then descend linearly [mm].
   double clearance_mm = 20.0;
   /// Skip the raise when the move does not change the probe's orientation (an in-plane
@@ -88,13 +89,16 @@ struct CollectOptions {
   MoveLimits move;      ///< limits sent with every move
   SafetyLimits safety;  ///< checked before every move
   /// Online estimate from this many observations on; re-plans with it when usable.
-  std::size_t online_min_observations = 6;
+  std::size_t online_min_observations = 5;
   bool online_estimate = true;
   /// AE frames read for the recorded reading when the search did not end with reads at the
   /// final pose; the median-DLY frame is recorded (a real reading, not an average).
   int record_reads = 1;
   /// A valid reading (ES in [1, ntotal], DLY >= 0) must arrive within this many attempts.
   int max_invalid_readings = 20;
+  /// Reported poses averaged for a measurement (search positions, the recorded pose): the
+  /// controller streams its pose (UR: 500 Hz), each with noise; the mean of n has 1/sqrt(n).
+  int pose_samples = 8;
   std::chrono::milliseconds move_timeout{60000};
   std::chrono::milliseconds read_timeout{2000};
   ProbeGeometry probe;  ///< for localisation (Eq. 1-2) and the image corners

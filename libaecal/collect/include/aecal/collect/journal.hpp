@@ -48,6 +48,8 @@ struct SearchCost {
   double duration_s = 0;  ///< Clock time of the search [s]
   double approach_s = 0;  ///< Clock time of the moves to the search start [s]
   double fitted_sigma_mm = 0;
+  double gap_mm = 0;           ///< adjust gap the search started from [mm]
+  bool estimate_used = false;  ///< planned with an online estimate (not the taught X)
 };
 
 /// One recorded target.

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 
+#include "aecal/core/motion.hpp"
 #include "aecal/core/protocol.hpp"
 
 namespace aecal::collect {
@@ -18,17 +19,6 @@ struct PlanningFrame {
   Eigen::Isometry3d base_T_tool_origin = Eigen::Isometry3d::Identity();
 };
 
-/// Eq. 5: B X T(t) X^-1. A fixed point seen at p is seen at p - t afterwards [mm].
-Eigen::Isometry3d translateImage(const Eigen::Isometry3d& base_T_tool,
-                                 const Eigen::Isometry3d& tool_T_image,
-                                 const Eigen::Vector3d& t_image);
-
-/// Eq. 6 with the exponential map: B X T(p) exp([theta]x) T(p)^-1 X^-1; the point p stays at p.
-Eigen::Isometry3d rotateImageAboutPoint(const Eigen::Isometry3d& base_T_tool,
-                                        const Eigen::Isometry3d& tool_T_image,
-                                        const Eigen::Vector3d& p_image,
-                                        const Eigen::Vector3d& theta_image);
-
 /// The tooltip pose of a target: from the origin pose, rotate the image about the AE by
 /// target.rotation_rad (Eq. 6), then translate it so that the AE appears at
 /// (x, 0, z) = target.ae_xz_mm (Eq. 5 with t = p_curr - P_d). p_curr is where the estimate
@@ -39,9 +29,5 @@ Eigen::Isometry3d planTargetPose(const PlanningFrame& frame, const ProtocolTarge
 /// appears `gap_mm` ahead (+y) and the search moves towards +y (paper: adjust_gap = -5 mm).
 Eigen::Isometry3d searchStartPose(const Eigen::Isometry3d& base_T_tool_goal,
                                   const Eigen::Isometry3d& tool_T_image, double gap_mm);
-
-/// The safe approach waypoint: the goal raised by `clearance_mm` along `base_up` (MATH.md).
-Eigen::Isometry3d raisedWaypoint(const Eigen::Isometry3d& base_T_tool_goal, double clearance_mm,
-                                 const Eigen::Vector3d& base_up = Eigen::Vector3d::UnitZ());
 
 }  // namespace aecal::collect

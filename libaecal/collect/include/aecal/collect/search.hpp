@@ -61,11 +61,18 @@ struct SearchOptions {
   /// fast: frames averaged per position. Reads cost one US frame (1/30 s), a move costs its
   /// motion plus the settle time (about 0.4 s), so averaging is the cheap way to lower noise.
   int fast_reads_per_sample = 6;
-  /// fast: prior 1-sigma width of the elevational beam profile [mm] (refined from each fit).
+  /// fast: prior 1-sigma width of the elevational beam profile [mm] (SIM.md: 0.6 mm at the
+  /// focus), used until a fit has measured it.
   double fast_beam_sigma_mm = 0.6;
-  /// fast: stop refining when the fitted peak moves by less than this [mm].
-  double fast_tolerance_mm = 0.03;
-  /// fast: at most this many samples after the first lit one.
+  /// fast: a better prior for this search (e.g. the width fitted at a similar depth) [mm];
+  /// 0 = none.
+  double fast_sigma_hint_mm = 0;
+  /// fast: accept the probe's position when the refitted peak is within this of it [mm].
+  double fast_accept_mm = 0.05;
+  /// fast: command the peak again when the arm reports it landed further than this from it
+  /// (the UR5's repeatability is 0.1 mm; its reported pose is good to ~0.03 mm) [mm].
+  double fast_recommand_mm = 0.05;
+  /// fast: at most this many positions after the first lit one.
   int fast_max_samples = 8;
 };
 
@@ -98,20 +105,33 @@ class PaperSearch final : public MidPlaneSearch {
   SearchOutcome search(SearchAxis& axis, const SearchOptions& options) override;
 };
 
-/// The default search: coarse steps until TC > 0, then a Gaussian beam model
-/// TC(s) = A exp(-(s - mu)^2 / (2 sigma^2)) fitted to log TC (weighted least squares,
-/// weight = TC x reads, the inverse variance of log TC for counting noise) over a few averaged
-/// samples; jump to the fitted peak, read there, refit, and stop when mu moves by less than
-/// `fast_tolerance_mm`. Remembers the fitted sigma for the next search.
+/// The default search. The elevational beam profile is Gaussian, TC(s) = A exp(-(s - mu)^2 /
+/// (2 sigma^2)), so log TC is a parabola and three lit positions determine the peak exactly;
+/// the positions that say most about mu are the flanks at |s - mu| = sqrt(2) sigma (they
+/// maximise (s - mu)^2 TC(s), the Fisher information on mu under counting noise).
+///  1. Coarse steps (coarse_step_mm) until TC > 0 (the engine starts on the near flank).
+///  2. Jump to the far flank predicted from the first TC with the remembered peak height A and
+///     width sigma; fit with the width fixed (2 positions) -> mu.
+///  3. Move to mu, read, fit all three parameters (weighted least squares on log TC, weight =
+///     TC x reads = the inverse variance of log TC); repeat until the refitted peak is within
+///     fast_accept_mm of the probe.
+///  4. If the arm reports it landed further than fast_recommand_mm from the peak, command the
+///     peak again.
+/// Each position averages fast_reads_per_sample frames: a frame costs 1/30 s, a move about
+/// 0.45 s (motion + settle), so averaging is the cheap way to beat the counting noise.
+/// Remembers the fitted sigma and A for the next search.
 class FastSearch final : public MidPlaneSearch {
  public:
   std::string name() const override { return "fast"; }
   SearchOutcome search(SearchAxis& axis, const SearchOptions& options) override;
-  /// Current beam-width prior [mm] (0 = use SearchOptions::fast_beam_sigma_mm).
+  /// Beam width remembered from the last fit [mm] (0 before the first).
   double beamSigmaMm() const { return sigma_mm_; }
+  /// Peak TC remembered from the last fit [counts] (0 before the first).
+  double peakTc() const { return peak_tc_; }
 
  private:
   double sigma_mm_ = 0;
+  double peak_tc_ = 0;
 };
 
 /// Fit of a Gaussian to (s, TC) samples with TC > 0 by weighted least squares on log TC.

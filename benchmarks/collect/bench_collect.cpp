@@ -1,0 +1,168 @@
+// Collection efficiency on the simulator: for the quick (14) and full (40) protocols, the
+// simulated time per observation, moves and TC reads per mid-plane search and the true
+// mid-plane error, for the paper's search and the default ("fast") one, over several seeds;
+// then the wall time of a whole simulated 40-point collection in process.
+//
+//   bench_collect [--seeds N] [--journal-dir DIR]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "aecal/collect/engine.hpp"
+#include "aecal/collect/journal.hpp"
+#include "aecal/sim/world.hpp"
+
+namespace fs = std::filesystem;
+using namespace aecal;
+
+namespace {
+
+struct RunStats {
+  bool completed = false;
+  std::string status;
+  std::size_t observations = 0;
+  double sim_time_s = 0;        ///< whole run including the origin search [s]
+  double per_obs_s = 0;         ///< per protocol observation (origin excluded) [s]
+  double search_per_obs_s = 0;  ///< search part of it [s]
+  double moves_per_search = 0, reads_per_search = 0;
+  double midplane_mean_mm = 0, midplane_max_mm = 0;  ///< |true y of the AE| when recorded
+  double wall_s = 0;
+};
+
+collect::Teach teachFrom(const sim::World& w) {
+  collect::Teach t;
+  t.base_T_tool_O = w.taught().base_T_tool_O;
+  t.base_t_Px = w.taught().base_T_tool_Px.translation();
+  t.base_t_Py = w.taught().base_T_tool_Py.translation();
+  t.tool_t_image_offset = w.taught().tool_t_image_offset;
+  return t;
+}
+
+RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uint64_t seed,
+                 const fs::path& dir) {
+  sim::SimConfig cfg;
+  cfg.seed = seed;
+  sim::World world(cfg);
+  collect::CollectOptions opt;
+  opt.strategy = strategy;
+  opt.applyStrategyPreset();
+  opt.probe = cfg.probe;
+  const fs::path journal_path =
+      dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
+  fs::remove(journal_path);
+  const auto wall0 = std::chrono::steady_clock::now();
+  collect::JournalWriter journal = collect::JournalWriter::create(
+      journal_path, protocol, teachFrom(world), opt.probe, strategy, {});
+  collect::Collector collector(world.robot(), world.ae(), world.clock(), protocol, teachFrom(world),
+                               opt, journal);
+  std::vector<double> errors;
+  std::size_t seen = 0;
+  const double t0 = world.nowS();
+  const collect::CollectReport rep = collector.run(nullptr, [&](const collect::Progress& p) {
+    if (p.recorded > seen) {  // sent right after an observation was recorded
+      seen = p.recorded;
+      errors.push_back(std::abs(world.aeInImageTrue().y()));
+    }
+  });
+  RunStats s;
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  s.completed = rep.status == collect::Status::Completed;
+  s.status = std::string(collect::toString(rep.status)) + ": " + rep.message;
+  s.observations = rep.recorded;
+  s.sim_time_s = world.nowS() - t0;
+  const auto costs = collector.costs();
+  double total = 0, search = 0, moves = 0, reads = 0;
+  for (const auto& c : costs) {
+    total += c.approach_s + c.duration_s;
+    search += c.duration_s;
+    moves += c.moves;
+    reads += c.reads;
+  }
+  const double n = std::max<double>(1.0, static_cast<double>(costs.size()));
+  s.per_obs_s = total / n;
+  s.search_per_obs_s = search / n;
+  s.moves_per_search = moves / n;
+  s.reads_per_search = reads / n;
+  for (double e : errors) {
+    s.midplane_mean_mm += e / static_cast<double>(errors.size());
+    s.midplane_max_mm = std::max(s.midplane_max_mm, e);
+  }
+  if (std::getenv("AECAL_BENCH_VERBOSE")) {
+    const auto obs = collector.observations();
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      std::string prof;
+      for (const auto& t : obs[i].tc_profile) prof += fmt::format(" {:.2f}:{}", t.y_mm, t.tc);
+      fmt::print(stderr,
+                 "{:>12} gap {:.2f} est {:d} moves {:>2} reads {:>3} approach {:.2f} s search "
+                 "{:.2f} s |y| {:.3f} sigma {:.2f} |{}\n",
+                 obs[i].tags.at(0), costs[i].gap_mm, costs[i].estimate_used, costs[i].moves,
+                 costs[i].reads, costs[i].approach_s, costs[i].duration_s,
+                 i < errors.size() ? errors[i] : -1.0, costs[i].fitted_sigma_mm, prof);
+    }
+  }
+  fs::remove(journal_path);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int seeds = 5;
+  fs::path dir = fs::temp_directory_path();
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--seeds") seeds = std::atoi(argv[i + 1]);
+    if (a == "--journal-dir") dir = argv[i + 1];
+  }
+  fmt::print(
+      "Collection on the simulator (default SimConfig), {} seeds per row; times are "
+      "simulated seconds per protocol observation (approach + search + record).\n\n",
+      seeds);
+  fmt::print(
+      "| protocol | strategy | s/obs | search s/obs | moves/search | TC reads/search | "
+      "mid-plane error mean / max [mm] | completed |\n");
+  fmt::print("| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+  for (const Protocol& protocol : {quickProtocol(), fullProtocol()}) {
+    double per_obs[2] = {0, 0};
+    int k = 0;
+    for (const std::string strategy : {"paper", "fast"}) {
+      RunStats agg;
+      int completed = 0;
+      for (int seed = 1; seed <= seeds; ++seed) {
+        const RunStats s = runOnce(protocol, strategy, static_cast<std::uint64_t>(seed), dir);
+        completed += s.completed ? 1 : 0;
+        if (!s.completed) fmt::print(stderr, "seed {}: {}\n", seed, s.status);
+        agg.per_obs_s += s.per_obs_s / seeds;
+        agg.search_per_obs_s += s.search_per_obs_s / seeds;
+        agg.moves_per_search += s.moves_per_search / seeds;
+        agg.reads_per_search += s.reads_per_search / seeds;
+        agg.midplane_mean_mm += s.midplane_mean_mm / seeds;
+        agg.midplane_max_mm = std::max(agg.midplane_max_mm, s.midplane_max_mm);
+      }
+      per_obs[k++] = agg.per_obs_s;
+      fmt::print("| {} ({}) | {} | {:.2f} | {:.2f} | {:.1f} | {:.1f} | {:.3f} / {:.3f} | {}/{} |\n",
+                 protocol.name, protocol.targets.size(), strategy, agg.per_obs_s,
+                 agg.search_per_obs_s, agg.moves_per_search, agg.reads_per_search,
+                 agg.midplane_mean_mm, agg.midplane_max_mm, completed, seeds);
+    }
+    fmt::print("| {} | fast / paper time | {:.2f} | | | | | |\n", protocol.name,
+               per_obs[1] / per_obs[0]);
+  }
+  // Wall time of a whole 40-point collection in process (best of 3; journal fsynced).
+  for (const std::string strategy : {"fast", "paper"}) {
+    double best = 1e9;
+    for (int r = 0; r < 3; ++r)
+      best = std::min(best, runOnce(fullProtocol(), strategy, 1, dir).wall_s);
+    fmt::print("\nwall time, 40-point collection, {}: {:.3f} s (best of 3, journal in {})",
+               strategy, best, dir.string());
+  }
+  fmt::print("\n");
+  return 0;
+}

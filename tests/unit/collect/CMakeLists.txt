@@ -1,0 +1,8 @@
+# aecal::collect tests. The engine tests drive the simulator (aecal::sim) when it is built.
+set(collect_test_sources test_search.cpp test_journal_safety.cpp)
+set(collect_test_libs aecal::collect)
+if(TARGET aecal::sim)
+  list(APPEND collect_test_sources test_engine_sim.cpp)
+  list(APPEND collect_test_libs aecal::sim)
+endif()
+aecal_test(NAME collect_tests SOURCES ${collect_test_sources} LIBS ${collect_test_libs})

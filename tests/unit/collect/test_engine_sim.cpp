@@ -1,0 +1,254 @@
+// The engine against the simulator: a whole quick-protocol run, mid-plane accuracy, pauses on
+// faults and their resumption with every observation kept exactly once, the not-found pause,
+// workspace refusal before sending, and Ctrl-C.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/collect/engine.hpp"
+#include "aecal/collect/journal.hpp"
+#include "aecal/core/localisation.hpp"
+#include "aecal/core/metrics.hpp"
+#include "aecal/sim/world.hpp"
+
+using namespace aecal;
+using namespace aecal::collect;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("aecal_collect_sim_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove(p);
+  return p;
+}
+
+Teach teachFrom(const sim::World& w) {
+  Teach t;
+  t.base_T_tool_O = w.taught().base_T_tool_O;
+  t.base_t_Px = w.taught().base_T_tool_Px.translation();
+  t.base_t_Py = w.taught().base_T_tool_Py.translation();
+  t.tool_t_image_offset = w.taught().tool_t_image_offset;
+  return t;
+}
+
+CollectOptions optionsFor(const sim::World& w, const std::string& strategy) {
+  CollectOptions o;
+  o.strategy = strategy;
+  o.applyStrategyPreset();
+  o.probe = w.config().probe;
+  // The user sets the speed of sound from the water's temperature (thermometer + Marczak 1997),
+  // as `aecal collect` does on the simulator; the simulator's default assumed 1540 m/s would
+  // scale z by 1540 / 1482 (4 %, 0.8 mm at 20 mm depth) and bias X by as much.
+  o.probe.sos_m_per_s = waterSpeedOfSoundMPerS(w.config().water.temperature_c);
+  return o;
+}
+
+/// A Robot that forwards to another and remembers every target it was sent.
+class RecordingRobot final : public Robot {
+ public:
+  explicit RecordingRobot(Robot& r) : r_(r) {}
+  Eigen::Isometry3d pose() override { return r_.pose(); }
+  void moveTo(const Eigen::Isometry3d& T, const MoveLimits& l,
+              std::chrono::milliseconds t) override {
+    sent.push_back(T);
+    r_.moveTo(T, l, t);
+  }
+  void stop() noexcept override { r_.stop(); }
+  RobotState state() override { return r_.state(); }
+  std::string name() const override { return r_.name(); }
+  std::vector<Eigen::Isometry3d> sent;
+
+ private:
+  Robot& r_;
+};
+
+}  // namespace
+
+TEST_CASE("quick protocol on the simulator: sub-millimetre X, mid-plane within 0.1 mm",
+          "[collect][engine][sim]") {
+  for (const std::string strategy : {"fast", "paper"}) {
+    INFO(strategy);
+    sim::SimConfig cfg;
+    cfg.seed = 3;
+    sim::World world(cfg);
+    const fs::path path = scratch("quick_" + strategy + ".jsonl");
+    const CollectOptions opt = optionsFor(world, strategy);
+    JournalWriter journal =
+        JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, strategy, {});
+    Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+                journal);
+    CHECK(c.teachEstimate().z_points_down);
+    std::vector<double> y_error;
+    std::size_t seen = 0;
+    bool saw_sigma = false;
+    const CollectReport rep = c.run(nullptr, [&](const Progress& p) {
+      if (p.recorded > seen) {  // right after a record: the arm has not moved since
+        seen = p.recorded;
+        y_error.push_back(std::abs(world.aeInImageTrue().y()));
+      }
+      saw_sigma = saw_sigma || p.corner_sigma_mm.has_value();
+    });
+    REQUIRE(rep.status == Status::Completed);
+    CHECK(rep.recorded == 14);
+    REQUIRE(y_error.size() == 14);
+    const double worst = *std::max_element(y_error.begin(), y_error.end());
+    if (strategy == "fast") {
+      // The default strategy's promise (issue 6): on the mid-plane to 0.1 mm.
+      CHECK(worst <= 0.1);
+      CHECK(saw_sigma);  // the online estimate reported a predicted corner sigma
+    } else {
+      // The paper's search picks the largest of 6 single noisy TC reads 0.1 mm apart: with
+      // sqrt(TC) noise on a beam of sigma >= 0.6 mm it lands within the beam's half width.
+      CHECK(worst <= 1.0);
+    }
+    const auto est = estimateCalibration(c.observations(), opt.probe);
+    REQUIRE(est.has_value());
+    const TruthErrors err = compareToTruth(est->tool_T_image, world.trueToolTImage(), opt.probe);
+    // Sub-millimetre calibration from 14 observations (the paper's repeatability is 0.8 mm).
+    CHECK(err.translation_mm < 1.0);
+    CHECK(err.corner_mm.maxCoeff() < 1.0);
+    const JournalContents jc = readJournal(path);
+    CHECK(jc.ended);
+    CHECK(jc.observations.size() == 14);
+    fs::remove(path);
+  }
+}
+
+TEST_CASE("faults pause the run; resuming keeps every observation exactly once",
+          "[collect][engine][sim][faults]") {
+  struct Case {
+    sim::FaultKind kind;
+    Status expected;
+  };
+  for (const Case fc : {Case{sim::FaultKind::ProtectiveStop, Status::ProtectiveStop},
+                        Case{sim::FaultKind::ConnectionLoss, Status::ConnectionLost},
+                        Case{sim::FaultKind::AeUnplugged, Status::AeSilent}}) {
+    INFO(toString(fc.expected));
+    sim::SimConfig cfg;
+    cfg.seed = 4;
+    sim::World world(cfg);
+    // Strike in the middle of the protocol: move 40 of the arm, or AE frame 150.
+    if (fc.kind == sim::FaultKind::AeUnplugged)
+      world.addFault(sim::Fault::byCount(fc.kind, 150, 0));
+    else
+      world.addFault(sim::Fault::byCount(fc.kind, 40, 1));
+    const fs::path path = scratch("fault.jsonl");
+    const CollectOptions opt = optionsFor(world, "fast");
+    std::size_t before = 0;
+    {
+      JournalWriter journal =
+          JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
+      Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+                  journal);
+      const CollectReport rep = c.run();
+      REQUIRE(rep.status == fc.expected);
+      CHECK_FALSE(rep.what_to_do.empty());
+      before = rep.recorded;
+      CHECK(before > 0);
+      CHECK(before < 14);
+    }
+    // The user fixes it...
+    world.clearFaults();
+    world.robot().unlockProtectiveStop();
+    world.robot().reconnect();
+    world.ae().replug();
+    // ...and resumes from the journal, as `aecal collect --resume` does.
+    JournalContents jc = readJournal(path);
+    CHECK(jc.observations.size() == before);
+    {
+      JournalWriter journal = JournalWriter::resume(path, jc);
+      Collector c(world.robot(), world.ae(), world.clock(), jc, opt, journal);
+      const CollectReport rep = c.run();
+      REQUIRE(rep.status == Status::Completed);
+      CHECK(rep.recorded == 14);
+    }
+    jc = readJournal(path);  // throws if any target were recorded twice
+    std::set<int> targets;
+    for (const auto& o : jc.observations) targets.insert(o.target);
+    CHECK(jc.observations.size() == 14);
+    CHECK(targets.size() == 14);
+    CHECK(*targets.begin() == 0);
+    CHECK(*targets.rbegin() == 13);
+    CHECK(jc.ended);
+    fs::remove(path);
+  }
+}
+
+TEST_CASE("an AE that never lights pauses with what to do", "[collect][engine][sim]") {
+  sim::SimConfig cfg;
+  cfg.seed = 5;
+  // 1 count on the mid-plane, threshold 5: reaching it takes a 4-sigma counting fluctuation.
+  cfg.ae.tc_max = 1.0;
+  sim::World world(cfg);
+  const fs::path path = scratch("dark.jsonl");
+  const CollectOptions opt = optionsFor(world, "paper");
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "paper", {});
+  const Eigen::Vector3d start = world.robot().truePose().translation();
+  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+              journal);
+  const CollectReport rep = c.run();
+  INFO(rep.message);
+  CHECK(rep.status == Status::NotFound);
+  CHECK(rep.message.find("not found within 40.0 mm") != std::string::npos);
+  CHECK(rep.what_to_do.find("resume") != std::string::npos);
+  // The search stopped at its limit (plus the arm's 0.1 mm repeatability).
+  CHECK((world.robot().truePose().translation() - start).norm() <= 40.0 + 0.1 + 1e-6);
+  const JournalContents jc = readJournal(path);
+  CHECK(jc.observations.empty());
+  CHECK_FALSE(jc.origin.has_value());
+  fs::remove(path);
+}
+
+TEST_CASE("a plan outside the workspace is refused before anything is sent",
+          "[collect][engine][sim][safety]") {
+  sim::SimConfig cfg;
+  cfg.seed = 6;
+  sim::World world(cfg);
+  RecordingRobot arm(world.robot());
+  CollectOptions opt = optionsFor(world, "fast");
+  // A ceiling 10 mm above O: the 20 mm raise of the first rotation's safe approach breaks it.
+  opt.safety.box_max_base.z() = world.taught().base_T_tool_O.translation().z() + 10.0;
+  const fs::path path = scratch("box.jsonl");
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
+  Collector c(arm, world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt, journal);
+  const CollectReport rep = c.run();
+  CHECK(rep.status == Status::MoveRefused);
+  CHECK(rep.message.find("workspace box along base z") != std::string::npos);
+  CHECK(c.guardedRobot().refusals() == 1);
+  for (const auto& T : arm.sent) CHECK(T.translation().z() <= opt.safety.box_max_base.z());
+  fs::remove(path);
+}
+
+TEST_CASE("Ctrl-C stops the robot and closes the journal", "[collect][engine][sim]") {
+  sim::SimConfig cfg;
+  cfg.seed = 8;
+  sim::World world(cfg);
+  const CollectOptions opt = optionsFor(world, "fast");
+  const fs::path path = scratch("sigint.jsonl");
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
+  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+              journal);
+  std::atomic<bool> stop{false};
+  const CollectReport rep = c.run(&stop, [&](const Progress& p) {
+    if (p.recorded >= 3) stop = true;  // as the SIGINT handler would
+  });
+  CHECK(rep.status == Status::Interrupted);
+  CHECK_FALSE(world.robot().isMoving());
+  CHECK(rep.recorded >= 3);
+  CHECK_THROWS_AS(journal.writeEnd(0.0), IoError);  // closed
+  const JournalContents jc = readJournal(path);
+  CHECK(jc.observations.size() == rep.recorded);
+  CHECK_FALSE(jc.ended);
+  fs::remove(path);
+}

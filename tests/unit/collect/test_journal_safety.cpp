@@ -1,0 +1,243 @@
+// Journal (write, read back, torn line, exactly-once bookkeeping), planner properties and the
+// safety guard (refusal before anything is sent).
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/collect/journal.hpp"
+#include "aecal/collect/planner.hpp"
+#include "aecal/collect/safety.hpp"
+#include "aecal/core/error.hpp"
+#include "aecal_test/synthetic.hpp"
+
+using namespace aecal;
+using namespace aecal::collect;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("aecal_collect_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove(p);
+  return p;
+}
+
+JournalObservation sampleObservation(int target, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  JournalObservation o;
+  o.target = target;
+  o.observation.base_T_tool.linear() = test::axisAngle(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+  o.observation.base_T_tool.translation() = Eigen::Vector3d(400 * u(rng), 300 * u(rng), 200);
+  o.observation.p_image = Eigen::Vector3d(10 * u(rng), 0, 20 + 5 * u(rng));
+  o.observation.reading = AeReading{128, 520.25 + u(rng), 60 + target, 97, 12.5 + target};
+  o.observation.time_s = 3.25 * target;
+  o.observation.tags = {"rot_x+30_p" + std::to_string(target)};
+  o.observation.tc_profile = {{0.0, 0}, {2.0, 31}, {2.85, 97}};
+  o.cost = {"fast", 3, 18, 1.47, 0.83, 0.71, 1.2, true};
+  return o;
+}
+
+Teach sampleTeach() {
+  Teach t;
+  t.base_T_tool_O.translation() = Eigen::Vector3d(400, -150, 200);
+  t.base_t_Px = Eigen::Vector3d(430, -150, 200);
+  t.base_t_Py = Eigen::Vector3d(400, -120, 200);
+  t.tool_t_image_offset = Eigen::Vector3d(0, 0, 100);
+  return t;
+}
+
+/// Counts what reaches the arm.
+class FakeRobot final : public Robot {
+ public:
+  Eigen::Isometry3d pose() override { return at; }
+  void moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits&,
+              std::chrono::milliseconds) override {
+    ++moves;
+    at = base_T_tool;
+  }
+  void stop() noexcept override {}
+  RobotState state() override { return RobotState::Ready; }
+  std::string name() const override { return "fake arm"; }
+  Eigen::Isometry3d at = Eigen::Isometry3d::Identity();
+  int moves = 0;
+};
+
+}  // namespace
+
+TEST_CASE("journal round trip keeps every number bit for bit", "[collect][journal]") {
+  const fs::path path = scratch("roundtrip.jsonl");
+  std::mt19937_64 rng(5);
+  const Protocol protocol = quickProtocol();
+  std::vector<JournalObservation> written;
+  {
+    JournalWriter w = JournalWriter::create(path, protocol, sampleTeach(), ProbeGeometry{}, "fast",
+                                            {{"seed", 7}});
+    JournalObservation origin = sampleObservation(-1, rng);
+    w.writeOrigin(origin);
+    for (int k : {0, 1, 2}) {
+      written.push_back(sampleObservation(k, rng));
+      w.writeObservation(written.back());
+    }
+    w.writePause("protective stop", "sim UR5: stopped", 12.0);
+  }
+  const JournalContents c = readJournal(path);
+  CHECK(c.warning.empty());
+  CHECK(c.protocol.targets.size() == protocol.targets.size());
+  CHECK(c.protocol.targets[3].rotation_rad == protocol.targets[3].rotation_rad);
+  CHECK(c.strategy == "fast");
+  CHECK(c.context.at("seed") == 7);
+  CHECK(c.teach.base_t_Py == sampleTeach().base_t_Py);
+  REQUIRE(c.origin.has_value());
+  REQUIRE(c.observations.size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Observation& a = written[i].observation;
+    const Observation& b = c.observations[i].observation;
+    CHECK(b.base_T_tool.matrix() == a.base_T_tool.matrix());
+    CHECK(b.p_image == a.p_image);
+    CHECK(b.reading->dly_samples == a.reading->dly_samples);
+    CHECK(b.reading->es == a.reading->es);
+    CHECK(b.tags == a.tags);
+    CHECK(b.tc_profile.size() == 3);
+    CHECK(c.observations[i].cost.gap_mm == written[i].cost.gap_mm);
+  }
+  CHECK(c.hasTarget(2));
+  CHECK_FALSE(c.hasTarget(3));
+  CHECK_FALSE(c.ended);
+  const Dataset d = datasetFromJournal(c, path.filename().string());
+  CHECK(d.observations.size() == 3);
+  CHECK(d.provenance.find("quick") != std::string::npos);
+  // A new run never overwrites a journal.
+  CHECK_THROWS_AS(JournalWriter::create(path, protocol, sampleTeach(), ProbeGeometry{}, "fast", {}),
+                  IoError);
+  fs::remove(path);
+}
+
+TEST_CASE("a torn last line is dropped and cut before appending", "[collect][journal]") {
+  const fs::path path = scratch("torn.jsonl");
+  std::mt19937_64 rng(6);
+  {
+    JournalWriter w =
+        JournalWriter::create(path, quickProtocol(), sampleTeach(), ProbeGeometry{}, "paper", {});
+    w.writeObservation(sampleObservation(0, rng));
+  }
+  {
+    std::ofstream out(path, std::ios::app);
+    out << R"({"type":"observation","target":1,"base_T)";  // a crash mid-write
+  }
+  JournalContents c = readJournal(path);
+  CHECK(c.observations.size() == 1);
+  CHECK(c.warning.find("torn") != std::string::npos);
+  {
+    JournalWriter w = JournalWriter::resume(path, c);
+    w.writeObservation(sampleObservation(1, rng));
+  }
+  c = readJournal(path);
+  CHECK(c.warning.empty());
+  CHECK(c.observations.size() == 2);
+  CHECK(c.observations[1].target == 1);
+  fs::remove(path);
+}
+
+TEST_CASE("a damaged journal is a ParseError naming the line", "[collect][journal]") {
+  const fs::path path = scratch("dup.jsonl");
+  std::mt19937_64 rng(7);
+  {
+    JournalWriter w =
+        JournalWriter::create(path, quickProtocol(), sampleTeach(), ProbeGeometry{}, "fast", {});
+    w.writeObservation(sampleObservation(4, rng));
+    w.writeObservation(sampleObservation(4, rng));  // the same target twice
+  }
+  try {
+    readJournal(path);
+    FAIL("expected a ParseError");
+  } catch (const ParseError& e) {
+    CHECK(e.line() == 3);
+    CHECK(std::string(e.what()).find("recorded twice") != std::string::npos);
+  }
+  {
+    std::ofstream out(path, std::ios::trunc);
+    out << "{\"type\":\"observation\"}\n";
+  }
+  CHECK_THROWS_AS(readJournal(path), ParseError);
+  CHECK_THROWS_AS(readJournal(scratch("missing.jsonl")), IoError);
+  fs::remove(path);
+}
+
+TEST_CASE("planned target: the AE appears where asked, the image turned as asked",
+          "[collect][planner]") {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    PlanningFrame f;
+    f.tool_T_image = test::syntheticTrueX();
+    f.base_T_tool_origin.linear() = test::axisAngle(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    f.base_T_tool_origin.translation() = Eigen::Vector3d(300, -100, 250);
+    f.P_base = f.base_T_tool_origin * (f.tool_T_image * Eigen::Vector3d(2 * u(rng), u(rng), 22));
+    ProtocolTarget t;
+    t.rotation_rad = 0.6 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    t.ae_xz_mm = Eigen::Vector2d(12 * u(rng), 25 + 8 * u(rng));
+    const Eigen::Isometry3d B = planTargetPose(f, t);
+    const Eigen::Vector3d p = (B * f.tool_T_image).inverse() * f.P_base;
+    // Products of a few rigid transforms of ~500 mm: 1e-9 mm is far above rounding (~1e-13).
+    CHECK((p - Eigen::Vector3d(t.ae_xz_mm.x(), 0, t.ae_xz_mm.y())).norm() < 1e-9);
+    const Eigen::Matrix3d R_rel = ((f.base_T_tool_origin * f.tool_T_image).linear()).transpose() *
+                                  (B * f.tool_T_image).linear();
+    CHECK((R_rel - test::axisAngle(t.rotation_rad)).norm() < 1e-12);
+    // Eq. 5 property: after translating the image by t the fixed point is seen at p - t.
+    const Eigen::Vector3d shift(u(rng), 3 * u(rng), u(rng));
+    const Eigen::Isometry3d B2 = translateImage(B, f.tool_T_image, shift);
+    const Eigen::Vector3d p2 = (B2 * f.tool_T_image).inverse() * f.P_base;
+    CHECK((p2 - (p - shift)).norm() < 1e-9);
+    // The search start puts the AE `gap` ahead along +y.
+    const Eigen::Vector3d p3 =
+        (searchStartPose(B, f.tool_T_image, 5.0) * f.tool_T_image).inverse() * f.P_base;
+    CHECK(p3.y() == Approx(5.0).margin(1e-9));
+  }
+}
+
+TEST_CASE("moves outside the workspace or too fast are refused before sending",
+          "[collect][safety]") {
+  FakeRobot arm;
+  arm.at.translation() = Eigen::Vector3d(0, 0, 300);
+  SafetyLimits limits;
+  limits.box_min_base = Eigen::Vector3d(-200, -200, 100);
+  limits.box_max_base = Eigen::Vector3d(200, 200, 400);
+  GuardedRobot guarded(arm, limits);
+  MoveLimits ok;
+  Eigen::Isometry3d goal = arm.at;
+  goal.translation().z() = 399.0;
+  guarded.moveTo(goal, ok, std::chrono::milliseconds(1000));
+  CHECK(arm.moves == 1);
+  goal.translation().z() = 401.0;  // 1 mm above the box
+  try {
+    guarded.moveTo(goal, ok, std::chrono::milliseconds(1000));
+    FAIL("expected MoveRefused");
+  } catch (const MoveRefused& e) {
+    const std::string m = e.what();
+    CHECK(m.find("base z") != std::string::npos);
+    CHECK(m.find("401.0") != std::string::npos);
+    CHECK(m.find("Nothing moved") != std::string::npos);
+  }
+  CHECK(arm.moves == 1);  // nothing reached the arm
+  goal.translation().z() = 350.0;
+  MoveLimits fast = ok;
+  fast.speed_mm_per_s = limits.max_speed_mm_per_s * 1.01;
+  CHECK_THROWS_AS(guarded.moveTo(goal, fast, std::chrono::milliseconds(1000)), MoveRefused);
+  MoveLimits spin = ok;
+  spin.angular_speed_rad_per_s = 2 * limits.max_angular_speed_rad_per_s;
+  CHECK_THROWS_AS(guarded.moveTo(goal, spin, std::chrono::milliseconds(1000)), MoveRefused);
+  Eigen::Isometry3d turned = arm.at;
+  turned.linear() = test::axisAngle(Eigen::Vector3d(0, 0, 2.0));  // 115 deg in one move
+  CHECK_THROWS_AS(guarded.moveTo(turned, ok, std::chrono::milliseconds(1000)), MoveRefused);
+  CHECK(arm.moves == 1);
+  CHECK(guarded.refusals() == 4);
+  SafetyLimits empty;
+  empty.box_min_base.x() = empty.box_max_base.x();
+  CHECK_THROWS_AS(GuardedRobot(arm, empty), InvalidArgument);
+}

@@ -1,0 +1,177 @@
+// Mid-plane search strategies on a fake beam profile whose peak is known exactly.
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/collect/search.hpp"
+#include "aecal/core/error.hpp"
+
+using namespace aecal::collect;
+
+namespace {
+
+/// TC(s) = A exp(-(s - mu)^2 / (2 sigma^2)), optionally with counting noise
+/// round(mean + sqrt(mean) N(0,1)) and a threshold below which TC reads 0 (as SIM.md's board).
+class BeamAxis final : public SearchAxis {
+ public:
+  BeamAxis(double mu, double sigma, double peak, bool noisy, std::uint64_t seed = 1,
+           double threshold = 5.0)
+      : mu_(mu), sigma_(sigma), peak_(peak), noisy_(noisy), threshold_(threshold), rng_(seed) {}
+  double moveTo(double s_mm) override {
+    s_ = s_mm;
+    ++moves;
+    max_travel = std::max(max_travel, std::abs(s_mm));
+    return s_mm;
+  }
+  double readTc(int reads) override {
+    double sum = 0;
+    for (int k = 0; k < reads; ++k) {
+      const double mean = peak_ * std::exp(-(s_ - mu_) * (s_ - mu_) / (2 * sigma_ * sigma_));
+      double tc = noisy_ ? std::round(mean + std::sqrt(mean) * n01_(rng_)) : mean;
+      if (tc < threshold_) tc = 0;
+      sum += tc;
+    }
+    ++read_calls;
+    return sum / reads;
+  }
+  double position() const { return s_; }
+  int moves = 0, read_calls = 0;
+  double max_travel = 0;
+
+ private:
+  double mu_, sigma_, peak_;
+  bool noisy_;
+  double threshold_;
+  double s_ = 0;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> n01_{0.0, 1.0};
+};
+
+}  // namespace
+
+TEST_CASE("fitGaussian recovers an exact Gaussian from three samples", "[collect][search]") {
+  const double mu = 3.7, sigma = 0.8, A = 90;
+  std::vector<AxisSample> s;
+  for (double x : {2.5, 3.1, 4.6})
+    s.push_back({x, A * std::exp(-(x - mu) * (x - mu) / (2 * sigma * sigma)), 1});
+  const GaussianFit f = fitGaussian(s, 0.6);
+  REQUIRE(f.ok);
+  // Exact data, 3 equations in 3 unknowns: only rounding error remains.
+  CHECK(f.mu_mm == Approx(mu).margin(1e-9));
+  CHECK(f.sigma_mm == Approx(sigma).margin(1e-9));
+  CHECK(f.peak_tc == Approx(A).epsilon(1e-9));
+}
+
+TEST_CASE("fitGaussian with two samples uses the width prior", "[collect][search]") {
+  const double mu = 1.0, sigma = 0.7;
+  std::vector<AxisSample> s;
+  for (double x : {0.2, 1.9})
+    s.push_back({x, 50 * std::exp(-(x - mu) * (x - mu) / (2 * sigma * sigma)), 2});
+  const GaussianFit f = fitGaussian(s, sigma);  // the true width as prior: exact
+  REQUIRE(f.ok);
+  CHECK(f.mu_mm == Approx(mu).margin(1e-9));
+  // Dark samples and a single lit one cannot be fitted.
+  CHECK_FALSE(fitGaussian({{0.0, 0.0, 1}, {1.0, 10.0, 1}}, 0.6).ok);
+  // Increasing log TC with positive curvature has no peak.
+  CHECK_FALSE(fitGaussian({{0, 1, 1}, {1, 2, 1}, {2, 8, 1}}, 0.6).ok);
+}
+
+TEST_CASE("both strategies find the exact peak of a noise-free beam", "[collect][search]") {
+  SearchOptions opt;
+  for (double mu : {0.3, 2.9, 5.0, 11.35, 37.0}) {
+    for (double sigma : {0.6, 1.2}) {
+      INFO("mu " << mu << " sigma " << sigma);
+      {
+        BeamAxis axis(mu, sigma, 120, false);
+        PaperSearch paper;
+        const SearchOutcome o = paper.search(axis, opt);
+        REQUIRE(o.found);
+        // The final scan is a 0.1 mm grid around the peak: its best point is within half a
+        // step of the true peak of a unimodal profile.
+        CHECK(std::abs(axis.position() - mu) <= 0.5 * opt.fine_step_mm + 1e-9);
+        CHECK(o.s_best_mm == Approx(axis.position()));
+      }
+      {
+        BeamAxis axis(mu, sigma, 120, false);
+        FastSearch fast;
+        const SearchOutcome o = fast.search(axis, opt);
+        REQUIRE(o.found);
+        // Noise-free Gaussian: the log-parabola fit is exact, so the probe ends on the peak
+        // up to the acceptance tolerance.
+        CHECK(std::abs(axis.position() - mu) <= opt.fast_accept_mm + 1e-9);
+        CHECK(o.fitted_sigma_mm == Approx(sigma).epsilon(1e-6));
+      }
+    }
+  }
+}
+
+TEST_CASE("fast search with counting noise stays within 4 Cramer-Rao sigmas", "[collect][search]") {
+  // Each position averages 6 frames with Poisson-like noise. Two flank samples at
+  // |s - mu| = sqrt(2) sigma carry Fisher information 2 * 2 * A e^-1 * 6 / sigma^2 on mu
+  // (d log TC / d mu = (s - mu) / sigma^2, var(log TC) = 1 / (6 TC)); the peak sample adds
+  // none, so std(mu) >= sigma / sqrt(24 A / e). The flanks are placed with the prior width
+  // (0.6 mm against a true 0.6..1.3 mm), which costs up to a factor ~1.25 in std; 4 of those
+  // inflated sigmas, 5 CRB, bound a single trial's error (exceeded with probability ~6e-5 per
+  // trial, ~0.01 over the 150 trials).
+  SearchOptions opt;
+  std::mt19937_64 rng(20260314);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  double worst_ratio = 0;
+  int total_moves = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    const double mu = 1.0 + 6.0 * u01(rng), sigma = 0.6 + 0.7 * u01(rng), A = 60 + 60 * u01(rng);
+    BeamAxis axis(mu, sigma, A, true, 1000 + static_cast<std::uint64_t>(trial));
+    FastSearch fast;
+    const SearchOutcome o = fast.search(axis, opt);
+    REQUIRE(o.found);
+    const double crb = sigma / std::sqrt(24.0 * A / std::exp(1.0));
+    worst_ratio = std::max(worst_ratio, std::abs(axis.position() - mu) / crb);
+    total_moves += o.moves;
+  }
+  CHECK(worst_ratio <= 5.0);
+  INFO("mean moves " << total_moves / 150.0);
+  // From 1..7 mm ahead with 2 mm coarse steps the strategy needs at most 4 coarse moves, then
+  // the far flank, the peak and maybe a second flank/peak/re-command: 9 bounds the mean.
+  CHECK(total_moves / 150.0 <= 9.0);
+}
+
+TEST_CASE("fast search beats the paper's in moves on the same noisy beam", "[collect][search]") {
+  SearchOptions opt;
+  int paper_moves = 0, fast_moves = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    BeamAxis a(5.0 + 0.1 * trial, 0.6, 120, true, 7 + static_cast<std::uint64_t>(trial));
+    BeamAxis b(5.0 + 0.1 * trial, 0.6, 120, true, 7 + static_cast<std::uint64_t>(trial));
+    PaperSearch paper;
+    FastSearch fast;
+    REQUIRE(paper.search(a, opt).found);
+    REQUIRE(fast.search(b, opt).found);
+    paper_moves += a.moves;
+    fast_moves += b.moves;
+  }
+  // The paper's halving schedule needs >= 4 coarse + 4 halvings + 6 fine = 14 moves at least.
+  CHECK(paper_moves >= 14 * 20);
+  CHECK(fast_moves * 2 < paper_moves);
+}
+
+TEST_CASE("no AE within the limit: a not-found outcome that says what to do", "[collect][search]") {
+  SearchOptions opt;
+  opt.limit_mm = 40;
+  for (const std::string name : {"paper", "fast"}) {
+    INFO(name);
+    BeamAxis axis(60.0, 0.6, 120, false);  // beyond the limit
+    const auto search = makeSearch(name);
+    const SearchOutcome o = search->search(axis, opt);
+    CHECK_FALSE(o.found);
+    CHECK(axis.max_travel <= opt.limit_mm + 1e-9);
+    CHECK(o.message.find("not found within 40.0 mm") != std::string::npos);
+    CHECK(o.message.find("sensitivity") != std::string::npos);
+  }
+  CHECK_THROWS_AS(makeSearch("gauss"), aecal::InvalidArgument);
+  SearchOptions bad;
+  bad.coarse_step_mm = 0;
+  BeamAxis axis(3.0, 0.6, 120, false);
+  PaperSearch paper;
+  CHECK_THROWS_AS(paper.search(axis, bad), aecal::InvalidArgument);
+}
