@@ -7,9 +7,6 @@ if(ur_unit_tests)
 endif()
 
 # libFuzzer targets (only with -DAECAL_BUILD_FUZZERS=ON and clang): ctest label "fuzz".
-if(COMMAND aecal_fuzzer)
-  aecal_fuzzer(NAME fuzz_rtde_package SOURCES fuzz/fuzz_rtde_package.cpp LIBS aecal::ur
-    CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rtde_package)
-  aecal_fuzzer(NAME fuzz_dashboard_reply SOURCES fuzz/fuzz_dashboard_reply.cpp LIBS aecal::ur
-    CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/dashboard_reply)
+if(AECAL_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
