@@ -5,7 +5,7 @@
 
 #include "aecal/core/error.hpp"
 #include "aecal/ur/dashboard.hpp"
-#include "aecal/ur/detail/ur_pose_compat.hpp"
+#include "aecal/core/ur_pose.hpp"
 
 namespace aecal::sim_servers {
 namespace {

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "aecal/core/error.hpp"
-#include "aecal/ur/detail/ur_pose_compat.hpp"
+#include "aecal/core/ur_pose.hpp"
 #include "aecal/ur/errors.hpp"
 
 namespace aecal::ur {
