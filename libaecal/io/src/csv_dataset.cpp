@@ -386,7 +386,11 @@ Dataset readDatasetCsv(const std::filesystem::path& csv_path,
   }
   const std::string text = detail::readTextFile(csv_path, "data set");
   const std::string side_text = detail::readTextFile(sidecar_path, "data-set sidecar");
+  return parseDatasetCsv(text, side_text, csv_name, side_name);
+}
 
+Dataset parseDatasetCsv(std::string_view text, std::string_view side_text,
+                        const std::string& csv_name, const std::string& side_name) {
   // Sidecar.
   const detail::JsonSource side_src{side_name, side_text};
   const json side_json = detail::parseJsonText(side_text, side_name);

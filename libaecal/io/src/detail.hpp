@@ -79,6 +79,9 @@ inline constexpr double kOrthonormalTolerance = 1e-6;
 /// the problem in words with the numbers.
 std::string rotationProblem(const Eigen::Matrix3d& R);
 
+/// True when `s` is well-formed UTF-8 (no overlong forms, surrogates or values > U+10FFFF).
+bool isValidUtf8(std::string_view s);
+
 /// Empty when `tag` can be stored in both formats; otherwise why not.
 std::string tagProblem(const std::string& tag);
 

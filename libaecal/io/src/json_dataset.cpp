@@ -98,6 +98,12 @@ json datasetToJson(const Dataset& dataset) {
   return detail::convertJson<json>(detail::datasetToOrderedJson(dataset));
 }
 
+Dataset parseDatasetJson(std::string_view text, const std::string& source_name) {
+  const detail::JsonSource source{source_name, text};
+  const json j = detail::parseJsonText(text, source_name);
+  return datasetFromCursor(detail::JsonCursor(j, source));
+}
+
 Dataset datasetFromJson(const json& j, const std::string& source_name) {
   const detail::JsonSource source{source_name, {}};
   return datasetFromCursor(detail::JsonCursor(j, source));
@@ -106,10 +112,7 @@ Dataset datasetFromJson(const json& j, const std::string& source_name) {
 namespace detail {
 
 Dataset readDatasetJsonFile(const std::filesystem::path& path) {
-  const std::string text = readTextFile(path, "data set");
-  const JsonSource source{path.string(), text};
-  const json j = parseJsonText(text, source.name);
-  return datasetFromCursor(JsonCursor(j, source));
+  return parseDatasetJson(readTextFile(path, "data set"), path.string());
 }
 
 }  // namespace detail

@@ -161,7 +161,7 @@ std::string describe(const nlohmann::json& v) {
     case nlohmann::json::value_t::null:
       return "null";
     default:
-      s = v.dump();
+      s = v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
       break;
   }
   if (s.size() > 40) s = s.substr(0, 37) + "...";
@@ -463,21 +463,27 @@ namespace {
 
 constexpr std::size_t kPrettyWidth = 100;
 
+/// Compact text of a value; invalid UTF-8 in strings becomes U+FFFD instead of throwing
+/// nlohmann's type_error (writers validate what must round-trip before this point).
+std::string compact(const ojson& v) {
+  return v.dump(-1, ' ', false, ojson::error_handler_t::replace);
+}
+
 std::string inlineForm(const ojson& v) {
   std::string s = v.is_array() ? "[" : "{";
   bool first = true;
   for (auto it = v.begin(); it != v.end(); ++it) {
     if (!first) s += ", ";
     first = false;
-    if (v.is_object()) s += ojson(it.key()).dump() + ": ";
-    s += it->dump();
+    if (v.is_object()) s += compact(ojson(it.key())) + ": ";
+    s += compact(*it);
   }
   return s + (v.is_array() ? "]" : "}");
 }
 
 void pretty(const ojson& v, std::size_t indent, std::size_t used, std::string& out) {
   if (!v.is_structured()) {
-    out += v.dump();
+    out += compact(v);
     return;
   }
   if (v.empty()) {
@@ -500,7 +506,7 @@ void pretty(const ojson& v, std::size_t indent, std::size_t used, std::string& o
     out += pad;
     std::size_t u = indent + 2;
     if (v.is_object()) {
-      const std::string key = ojson(it.key()).dump() + ": ";
+      const std::string key = compact(ojson(it.key())) + ": ";
       out += key;
       u += key.size();
     }

@@ -89,11 +89,14 @@ Protocol protocolFromJson(const json& j, const std::string& source_name) {
   return protocolFromCursor(detail::JsonCursor(j, source));
 }
 
-Protocol readProtocol(const std::filesystem::path& path) {
-  const std::string text = detail::readTextFile(path, "protocol file");
-  const detail::JsonSource source{path.string(), text};
-  const json j = detail::parseJsonText(text, source.name);
+Protocol parseProtocol(std::string_view text, const std::string& source_name) {
+  const detail::JsonSource source{source_name, text};
+  const json j = detail::parseJsonText(text, source_name);
   return protocolFromCursor(detail::JsonCursor(j, source));
+}
+
+Protocol readProtocol(const std::filesystem::path& path) {
+  return parseProtocol(detail::readTextFile(path, "protocol file"), path.string());
 }
 
 void writeProtocol(const Protocol& protocol, const std::filesystem::path& path) {

@@ -252,11 +252,14 @@ void writeResult(const CalibrationResult& result, const std::filesystem::path& p
   detail::writeTextFile(path, detail::prettyJson(j));
 }
 
-CalibrationResult readResult(const std::filesystem::path& path) {
-  const std::string text = detail::readTextFile(path, "result file");
-  const detail::JsonSource source{path.string(), text};
-  const json j = detail::parseJsonText(text, source.name);
+CalibrationResult parseResult(std::string_view text, const std::string& source_name) {
+  const detail::JsonSource source{source_name, text};
+  const json j = detail::parseJsonText(text, source_name);
   return resultFromCursor(detail::JsonCursor(j, source));
+}
+
+CalibrationResult readResult(const std::filesystem::path& path) {
+  return parseResult(detail::readTextFile(path, "result file"), path.string());
 }
 
 }  // namespace aecal::io

@@ -80,8 +80,44 @@ std::string rotationProblem(const Eigen::Matrix3d& R) {
   return {};
 }
 
+bool isValidUtf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      n = 1;
+      cp = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      n = 2;
+      cp = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      n = 3;
+      cp = c & 0x07;
+    } else {
+      return false;
+    }
+    for (std::size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return false;
+      const auto cc = static_cast<unsigned char>(s[i + k]);
+      if ((cc & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (cc & 0x3F);
+    }
+    // Overlong forms, surrogates and values past U+10FFFF are not UTF-8.
+    static constexpr std::uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
 std::string tagProblem(const std::string& tag) {
   if (tag.empty()) return "a tag may not be empty";
+  if (!isValidUtf8(tag)) return "a tag must be valid UTF-8";
   for (char ch : tag) {
     if (ch == ',' || ch == ';' || ch == '"' || ch == '\n' || ch == '\r') {
       return fmt::format(
@@ -144,6 +180,9 @@ void validateForWrite(const Dataset& dataset) {
       }
     }
     for (const TcSample& s : ob.tc_profile) requireFinite(s.y_mm, i, "tc_profile.y_mm");
+  }
+  if (!isValidUtf8(dataset.provenance)) {
+    throw InvalidArgument("the data set's provenance is not valid UTF-8");
   }
   const ProbeGeometry& g = dataset.probe;
   for (double v : {g.aperture_mm, g.sampling_rate_hz, g.sos_m_per_s, g.depth_mm}) {

@@ -9,3 +9,11 @@ if(TARGET io_tests)
   target_compile_definitions(io_tests PRIVATE
     AECAL_EXAMPLE_DATA_DIR="${PROJECT_SOURCE_DIR}/examples/data")
 endif()
+if(TARGET io_tests)
+  target_include_directories(io_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(io_tests PRIVATE
+    AECAL_IO_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
+endif()
+if(AECAL_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

@@ -14,6 +14,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -44,6 +45,14 @@ Dataset readDatasetCsv(const std::filesystem::path& csv_path,
 /// CSV + sidecar writer with explicit paths.
 void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_path,
                      const std::filesystem::path& sidecar_path);
+
+/// Parses a CSV data set and its sidecar from memory (what readDatasetCsv does after reading
+/// the files); the names appear in errors, which carry line and column as for files.
+Dataset parseDatasetCsv(std::string_view csv_text, std::string_view sidecar_text,
+                        const std::string& csv_name, const std::string& sidecar_name);
+
+/// Parses the one-file JSON form from text; errors carry line and column.
+Dataset parseDatasetJson(std::string_view text, const std::string& source_name);
 
 /// The one-file JSON form of a data set ("format": "aecal-dataset").
 nlohmann::json datasetToJson(const Dataset& dataset);

@@ -56,8 +56,8 @@ Eigen::Isometry3d tool_T_imageFromItk(std::string_view text, const std::string& 
 
 /// Frame names for the ROS exports.
 struct RosFrames {
-  std::string parent = "tool0";     ///< the tooltip frame (UR's default TCP frame name)
-  std::string child = "us_image";   ///< the ultrasound image frame
+  std::string parent = "tool0";    ///< the tooltip frame (UR's default TCP frame name)
+  std::string child = "us_image";  ///< the ultrasound image frame
 };
 
 /// YAML with the transform (metres, quaternion) and the static_transform_publisher arguments.

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -22,6 +23,9 @@ nlohmann::json protocolToJson(const Protocol& protocol);
 
 /// Parses a protocol JSON; errors name `source_name`, the target index and the field.
 Protocol protocolFromJson(const nlohmann::json& j, const std::string& source_name);
+
+/// Parses protocol JSON text; errors carry line and column as for files.
+Protocol parseProtocol(std::string_view text, const std::string& source_name);
 
 /// Reads a protocol file; errors also carry the line and column of the bad field.
 Protocol readProtocol(const std::filesystem::path& path);

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -32,6 +33,9 @@ CalibrationResult resultFromJson(const nlohmann::json& j, const std::string& sou
 /// (InvalidArgument naming the key). Throws IoError when the file cannot be written.
 void writeResult(const CalibrationResult& result, const std::filesystem::path& path,
                  const nlohmann::json& extra = {});
+
+/// Parses and validates result JSON text; errors carry line and column as for files.
+CalibrationResult parseResult(std::string_view text, const std::string& source_name);
 
 /// Reads and validates a result file; ParseError carries the file's line and column of the
 /// bad field as well as its JSON pointer.

@@ -1,0 +1,51 @@
+// Replays the committed fuzz seed corpus through the fuzzer's property checks, so every build
+// (gcc included, without libFuzzer) checks them; and shows the checks can fail.
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "fuzz/io_parser_invariants.hpp"
+
+namespace {
+std::string check(const std::string& bytes) {
+  return aecal::io::fuzz::checkInvariants(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                          bytes.size());
+}
+}  // namespace
+
+TEST_CASE("io fuzz properties hold on the seed corpus", "[io][fuzz]") {
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(AECAL_IO_FUZZ_CORPUS_DIR)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    INFO(entry.path().filename().string());
+    CHECK(check(bytes) == "");
+    ++files;
+  }
+  CHECK(files >= 8);
+}
+
+TEST_CASE("io fuzz properties on truncations of the seeds", "[io][fuzz]") {
+  // Every prefix of a seed is a plausible damaged file: properties must hold for all of them.
+  for (const auto& entry : std::filesystem::directory_iterator(AECAL_IO_FUZZ_CORPUS_DIR)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    INFO(entry.path().filename().string());
+    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
+    for (std::size_t n = 0; n <= bytes.size(); n += step) {
+      INFO("prefix " << n);
+      REQUIRE(check(bytes.substr(0, n)) == "");
+    }
+  }
+}
+
+TEST_CASE("io fuzz location check is not vacuous", "[io][fuzz]") {
+  CHECK(aecal::io::fuzz::insideText("ab\ncd", 2, 3));
+  CHECK(!aecal::io::fuzz::insideText("ab\ncd", 2, 4));
+  CHECK(!aecal::io::fuzz::insideText("ab\ncd", 3, 1));
+  CHECK(aecal::io::fuzz::insideText("", 0, 0));
+  CHECK(!aecal::io::fuzz::insideText("", 0, 2));
+}
