@@ -48,6 +48,10 @@ class Line {
   std::string identifier() {
     skipSpace();
     const std::size_t start = pos_;
+    if (pos_ >= s_.size() ||
+        !(std::isalpha(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_')) {
+      return {};
+    }
     while (pos_ < s_.size() &&
            (std::isalnum(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_')) {
       ++pos_;
@@ -183,6 +187,7 @@ std::string_view trim(std::string_view s) {
 std::vector<ScriptCommand> parseUrScript(std::string_view text) {
   std::vector<ScriptCommand> out;
   bool in_def = false, had_def = false;
+  std::size_t def_line = 0;
   std::size_t line_no = 0;
   std::size_t start = 0;
   while (start <= text.size()) {
@@ -201,6 +206,7 @@ std::vector<ScriptCommand> parseUrScript(std::string_view text) {
         throwParse(line_no, 1, "expected 'def name():'");
       }
       in_def = had_def = true;
+      def_line = line_no;
       continue;
     }
     if (line == "end") {
@@ -213,7 +219,7 @@ std::vector<ScriptCommand> parseUrScript(std::string_view text) {
     }
     if (auto c = statement(line, line_no)) out.push_back(*c);
   }
-  if (in_def) throwParse(line_no, 1, "program has no 'end'");
+  if (in_def) throwParse(def_line, 1, "program starting here has no 'end'");
   return out;
 }
 
