@@ -166,3 +166,27 @@ TEST_CASE("nothing listening: connect fails with ConnectionError naming the endp
   CHECK_THROWS_AS(client.connect(), ConnectionError);
   CHECK_THROWS_WITH(client.connect(), Catch::Contains("127.0.0.1:" + std::to_string(port)));
 }
+
+TEST_CASE("dashboard client: wrong port and refused unlock are clear errors") {
+  UrBench bench;
+  SECTION("the RTDE port sends no greeting: TimeoutError, no hang") {
+    ur::DashboardOptions o;
+    o.port = bench.servers.rtdePort();
+    o.timeout = 300ms;
+    ur::DashboardClient d(o);
+    const auto t0 = std::chrono::steady_clock::now();
+    CHECK_THROWS_AS(d.connect(), TimeoutError);
+    CHECK(secondsSince(t0) < 1.0);
+  }
+  SECTION("commands and replies") {
+    ur::DashboardOptions o;
+    o.port = bench.servers.dashboardPort();
+    ur::DashboardClient d(o);
+    CHECK(d.robotMode() == ur::rtde::robot_mode::kRunning);  // connects on first use
+    CHECK(d.command("programState") == "STOPPED <unnamed>");
+    CHECK_THROWS_AS(d.command("robotmode\nquit"), InvalidArgument);
+    CHECK(d.command("quit") == "Disconnected");
+    // The server closed the connection; the next command reconnects.
+    CHECK(d.safetyStatus() == ur::rtde::safety_mode::kNormal);
+  }
+}

@@ -166,11 +166,21 @@ std::string DashboardClient::command(std::string_view command) {
   }
   if (command.empty()) throw InvalidArgument("dashboard command is empty");
   auto& t = impl_->tcp;
-  if (!t.isOpen()) connect();
   std::string line(command);
   line += '\n';
-  t.writeAll(line, impl_->options.timeout);
-  return t.readLine(impl_->options.timeout, dashboard::kMaxLineBytes);
+  const bool reused = t.isOpen();
+  if (!reused) connect();
+  try {
+    t.writeAll(line, impl_->options.timeout);
+    return t.readLine(impl_->options.timeout, dashboard::kMaxLineBytes);
+  } catch (const ConnectionError&) {
+    // The server closes idle or quit connections; a kept-open socket only notices on use.
+    // Reconnect once and resend (every command used here is safe to repeat).
+    if (!reused) throw;
+    connect();
+    t.writeAll(line, impl_->options.timeout);
+    return t.readLine(impl_->options.timeout, dashboard::kMaxLineBytes);
+  }
 }
 
 std::int32_t DashboardClient::robotMode() {

@@ -54,7 +54,8 @@ class DashboardClient {
   void disconnect() noexcept;
 
   /// Send one command line and return the reply line. `command` must be printable ASCII
-  /// without line breaks (InvalidArgument otherwise).
+  /// without line breaks (InvalidArgument otherwise). If the kept-open connection turns out to
+  /// be closed by the server, reconnects once and resends.
   std::string command(std::string_view command);
 
   /// "robotmode": rtde::robot_mode value.
