@@ -5,8 +5,9 @@
 ///
 /// Method, for the 3N x 12 design A (observability.hpp) in the unknowns u = (c1, c3, t_X, P):
 ///  1. Accumulate the normal equations A^T A, A^T b (12x12, one pass, O(N) time, O(1) memory).
-///  2. Scale the columns to unit norm (D = diag(1/|A_j|)) and take the SVD of D A^T A D: its
-///     singular values are the squared singular values of A D, which give the rank check.
+///  2. Scale the columns to unit norm (D = diag(1/|A_j|)) and decompose D A^T A D (symmetric
+///     eigendecomposition = its SVD): its eigenvalues are the squared singular values of A D,
+///     which give the rank check; the same factorisation solves.
 ///  3. Solve, then refine once: r = A^T (b - A u) from a second pass, u += D (D A^T A D)^-1 D r.
 ///     Normal equations alone lose accuracy like eps * kappa^2 (kappa = cond(A D), about
 ///     10..100 for good data, so ~1e-13 relative); the refinement step computes the residual
@@ -46,23 +47,14 @@ struct ClosedFormOptions {
 namespace solver_detail {
 
 /// Least squares min |A u - b|^2 given through per-observation blocks `block(o, A_i, b_i)`
-/// (A_i 3 x K), by column-scaled normal equations and one step of iterative refinement.
+/// (A_i 3 x K): `normal` = A^T A factored as `scaled`, `rhs` = A^T b; one step of iterative
+/// refinement with the residual recomputed from the data.
 template <int K, class Block>
 Eigen::Matrix<double, K, 1> solveBlocksRefined(const std::vector<Observation>& observations,
-                                               const Block& block,
-                                               const Eigen::Matrix<double, K, K>& normal,
+                                               const Block& block, const ScaledNormal<K>& scaled,
                                                const Eigen::Matrix<double, K, 1>& rhs) {
   using VecK = Eigen::Matrix<double, K, 1>;
-  using MatK = Eigen::Matrix<double, K, K>;
-  VecK s;
-  for (int j = 0; j < K; ++j) {
-    const double n = std::sqrt(normal(j, j));
-    s(j) = n > 0 ? 1.0 / n : 1.0;
-  }
-  const MatK scaled = s.asDiagonal() * normal * s.asDiagonal();
-  const Eigen::JacobiSVD<MatK> svd(scaled, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  VecK u = s.asDiagonal() * svd.solve(s.asDiagonal() * rhs);
-  // One refinement step: the residual is computed against the data, not the normal matrix.
+  VecK u = scaled.solve(rhs);
   VecK r = VecK::Zero();
   Eigen::Matrix<double, 3, K> A_i;
   Eigen::Vector3d b_i;
@@ -70,7 +62,7 @@ Eigen::Matrix<double, K, 1> solveBlocksRefined(const std::vector<Observation>& o
     block(o, A_i, b_i);
     r.noalias() += A_i.transpose() * (b_i - A_i * u);
   }
-  u += s.asDiagonal() * svd.solve(s.asDiagonal() * r);
+  u += scaled.solve(r);
   return u;
 }
 
@@ -113,8 +105,8 @@ inline double fillResiduals(const std::vector<Observation>& observations,
 /// stage) and residuals_mm. On data that cannot determine X (assessObservability):
 /// observability.observable = false, summary.converged = false, termination "unobservable",
 /// X left identity, no residuals. Never throws for degenerate data; throws InvalidArgument for
-/// a non-finite observation. O(N) time, O(1) extra memory (measured ~45 ms for N = 100 000, g++
-/// -O2).
+/// a non-finite observation. O(N) time, O(1) extra memory: ~1 us per observation plus ~60 us
+/// (g++ -O2, loaded machine; benchmarks/ has the numbers).
 inline CalibrationResult solveClosedForm(const std::vector<Observation>& observations,
                                          const ClosedFormOptions& options = {}) {
   const auto start = std::chrono::steady_clock::now();
@@ -122,7 +114,9 @@ inline CalibrationResult solveClosedForm(const std::vector<Observation>& observa
   CalibrationResult result;
   result.summary.solver = "closed-form";
   const solver_detail::ClosedFormDesign design = solver_detail::accumulateDesign(observations);
-  result.observability = solver_detail::assessDesign(design, observations, options.observability);
+  const solver_detail::ScaledNormal<12> scaled(design.normal);
+  result.observability = solver_detail::assessDesign(design.count, scaled.singularValues(),
+                                                     observations, options.observability);
   if (options.estimate_scale)
     result.observability.message += " (lateral and axial scale estimated)";
   auto finish = [&](CalibrationResult& r) {
@@ -139,7 +133,7 @@ inline CalibrationResult solveClosedForm(const std::vector<Observation>& observa
   }
 
   const Eigen::Matrix<double, 12, 1> u = solver_detail::solveBlocksRefined<12>(
-      observations, solver_detail::designBlock, design.normal, design.rhs);
+      observations, solver_detail::designBlock, scaled, design.rhs);
   const Eigen::Vector3d c1 = u.segment<3>(0), c3 = u.segment<3>(3);
   const Eigen::Vector3d r1 = c1.normalized(), r3 = c3.normalized();
   Eigen::Matrix3d M;
@@ -171,8 +165,8 @@ inline CalibrationResult solveClosedForm(const std::vector<Observation>& observa
       rhs6.noalias() += A_i.transpose() * b_i;
     }
   }
-  const Eigen::Matrix<double, 6, 1> v =
-      solver_detail::solveBlocksRefined<6>(observations, block6, normal6, rhs6);
+  const Eigen::Matrix<double, 6, 1> v = solver_detail::solveBlocksRefined<6>(
+      observations, block6, solver_detail::ScaledNormal<6>(normal6), rhs6);
   result.tool_T_image.translation() = v.head<3>();
   result.P_base = v.tail<3>();
 

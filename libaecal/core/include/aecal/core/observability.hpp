@@ -21,6 +21,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
@@ -35,7 +36,7 @@ struct ObservabilityOptions {
   /// A data set is observable when sigma_min / sigma_max of the column-scaled design is at
   /// least this. The singular values come from the 12x12 normal matrix, whose eigenvalues are
   /// resolved to about eps * lambda_max, i.e. singular values to sqrt(eps) ~ 1.5e-8 relative:
-  /// an exact degeneracy shows up at or below that (measured: 5e-9 for translations only).
+  /// an exact degeneracy shows up at or below that (measured: 0 to 3e-8 for translations only).
   /// Random tilts of +-30 deg about every axis give ~0.1, +-1 deg ~5e-3 (it grows about as
   /// 0.27 x the rotation spread in rad). 1e-4 flags data whose weakest direction amplifies
   /// noise by more than 1e4, e.g. "translations only" with 0.01 deg of robot orientation noise.
@@ -98,28 +99,50 @@ inline ClosedFormDesign accumulateDesign(const std::vector<Observation>& observa
   return d;
 }
 
-/// 1 / column norm of the design (1 for an all-zero column, which then shows as a zero
-/// singular value).
-inline Eigen::Matrix<double, 12, 1> columnScale(const ClosedFormDesign& d) {
-  Eigen::Matrix<double, 12, 1> s;
-  for (int j = 0; j < 12; ++j) {
-    const double n = std::sqrt(d.normal(j, j));
-    s(j) = n > 0 ? 1.0 / n : 1.0;
-  }
-  return s;
-}
+/// The column-scaled normal matrix D N D (D = diag(1 / column norm), 1 for an all-zero column,
+/// which then shows as a zero singular value) and its symmetric eigendecomposition, shared by
+/// the observability verdict and the solve. D N D = (A D)^T (A D) is symmetric PSD, so its
+/// eigendecomposition is its SVD: eigenvalue j = (singular value j of A D)^2. Eigen's
+/// SelfAdjointEigenSolver resolves the eigenvalues to ~eps * lambda_max (like an SVD of the
+/// 12x12), at a sixth of JacobiSVD's cost (measured 27 vs 159 us for 12x12).
+template <int K>
+struct ScaledNormal {
+  using VecK = Eigen::Matrix<double, K, 1>;
+  using MatK = Eigen::Matrix<double, K, K>;
 
-/// Singular values of the column-scaled design A D, descending: the square roots of the
-/// eigenvalues of D A^T A D (symmetric PSD, so its SVD is its eigendecomposition).
-inline std::vector<double> scaledSingularValues(const ClosedFormDesign& d) {
-  const Eigen::Matrix<double, 12, 1> s = columnScale(d);
-  const Eigen::Matrix<double, 12, 12> scaled = s.asDiagonal() * d.normal * s.asDiagonal();
-  Eigen::JacobiSVD<Eigen::Matrix<double, 12, 12>> svd(scaled);
-  std::vector<double> out(12);
-  for (int j = 0; j < 12; ++j)
-    out[static_cast<std::size_t>(j)] = std::sqrt(svd.singularValues()(j));
-  return out;
-}
+  VecK scale;                               ///< D
+  Eigen::SelfAdjointEigenSolver<MatK> eig;  ///< of D N D, eigenvalues ascending
+
+  explicit ScaledNormal(const MatK& normal) {
+    for (int j = 0; j < K; ++j) {
+      const double n = std::sqrt(normal(j, j));
+      scale(j) = n > 0 ? 1.0 / n : 1.0;
+    }
+    eig.compute(scale.asDiagonal() * normal * scale.asDiagonal());
+  }
+
+  /// Singular values of A D, descending.
+  std::vector<double> singularValues() const {
+    std::vector<double> out(static_cast<std::size_t>(K));
+    for (int j = 0; j < K; ++j) {
+      out[static_cast<std::size_t>(j)] = std::sqrt(std::max(eig.eigenvalues()(K - 1 - j), 0.0));
+    }
+    return out;
+  }
+
+  /// u = D (D N D)^+ D rhs: the least-squares solution of the normal equations N u = rhs.
+  /// Eigenvalues below K eps lambda_max (numerically zero) are dropped.
+  VecK solve(const VecK& rhs) const {
+    const double cutoff =
+        static_cast<double>(K) * std::numeric_limits<double>::epsilon() * eig.eigenvalues()(K - 1);
+    VecK y = eig.eigenvectors().transpose() * (scale.asDiagonal() * rhs);
+    for (int j = 0; j < K; ++j) {
+      const double l = eig.eigenvalues()(j);
+      y(j) = l > cutoff ? y(j) / l : 0.0;
+    }
+    return scale.asDiagonal() * (eig.eigenvectors() * y);
+  }
+};
 
 /// Spread of the tool orientations: singular values (descending) of the 3xN matrix of
 /// rotation vectors log(R_mean^T R_i) / sqrt(N), R_mean the chordal mean [rad, RMS].
@@ -177,25 +200,26 @@ inline std::string formatNumber(double v) {
 }
 
 /// The verdict from an accumulated design; `observations` is only read for naming the cause.
-inline Observability assessDesign(const ClosedFormDesign& d,
+/// `singular_values`: of the column-scaled design, descending (ScaledNormal::singularValues).
+inline Observability assessDesign(std::size_t count, const std::vector<double>& singular_values,
                                   const std::vector<Observation>& observations,
                                   const ObservabilityOptions& opt) {
   Observability ob;
   ob.threshold = opt.min_relative_singular_value;
   constexpr double kDeg = 180.0 / M_PI;
-  if (d.count < 4) {
+  if (count < 4) {
     ob.observable = false;
     ob.verdict = "too few observations";
-    ob.message = "too few observations: " + std::to_string(d.count) +
+    ob.message = "too few observations: " + std::to_string(count) +
                  " given, the closed form needs at least 4 (12 unknowns, 3 equations each); "
                  "record more poses";
-    if (d.count > 0) {
-      ob.singular_values = scaledSingularValues(d);
+    if (count > 0) {
+      ob.singular_values = singular_values;
       ob.condition_number = std::numeric_limits<double>::infinity();
     }
     return ob;
   }
-  ob.singular_values = scaledSingularValues(d);
+  ob.singular_values = singular_values;
   const double s_max = ob.singular_values.front();
   const double s_min = ob.singular_values.back();
   ob.condition_number = s_min > 0 ? s_max / s_min : std::numeric_limits<double>::infinity();
@@ -262,8 +286,10 @@ inline Observability assessDesign(const ClosedFormDesign& d,
 inline Observability assessObservability(const std::vector<Observation>& observations,
                                          bool estimate_scale, const ObservabilityOptions& opt) {
   solver_detail::checkFinite(observations);
+  const solver_detail::ClosedFormDesign design = solver_detail::accumulateDesign(observations);
+  const solver_detail::ScaledNormal<12> scaled(design.normal);
   Observability ob =
-      solver_detail::assessDesign(solver_detail::accumulateDesign(observations), observations, opt);
+      solver_detail::assessDesign(design.count, scaled.singularValues(), observations, opt);
   if (estimate_scale) ob.message += " (lateral and axial scale estimated)";
   return ob;
 }
