@@ -6,6 +6,10 @@ if(TARGET aecal::ur AND TARGET aecal::sim_servers)
     aecal_test(NAME integration_ur_tests SOURCES ${integration_ur_sources}
       LIBS aecal::ur aecal::sim_servers)
     target_compile_definitions(integration_ur_tests PRIVATE ASIO_STANDALONE ASIO_NO_DEPRECATED)
+    if(TARGET aecal::serial_ae)
+      target_link_libraries(integration_ur_tests PRIVATE aecal::serial_ae)
+      target_compile_definitions(integration_ur_tests PRIVATE AECAL_HAVE_SERIAL_AE=1)
+    endif()
     if(TARGET aecal-sim)
       add_dependencies(integration_ur_tests aecal-sim)
       target_compile_definitions(integration_ur_tests PRIVATE
