@@ -11,6 +11,6 @@ endfunction()
 run(${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR} -DCMAKE_BUILD_TYPE=RelWithDebInfo
     -DCMAKE_CXX_COMPILER=${CLANGXX} -DAECAL_BUILD_FUZZERS=ON -DAECAL_FUZZ_SECONDS=${SECONDS}
     -DAECAL_BUILD_APPS=OFF -DAECAL_BUILD_BENCHMARKS=OFF -DAECAL_BUILD_TOOLS=OFF
-    "-DAECAL_MODULES=core;serial_ae;ur")
+    "-DAECAL_MODULES=core;io;serial_ae;ur")
 run(${CMAKE_COMMAND} --build ${WORK_DIR} --target aecal_fuzzers -j2)
 run(${CMAKE_COMMAND} -E chdir ${WORK_DIR} ${CMAKE_CTEST_COMMAND} -L fuzz --output-on-failure)
