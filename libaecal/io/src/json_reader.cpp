@@ -208,6 +208,20 @@ nlohmann::json parseJsonText(std::string_view text, const std::string& source_na
     // Drop nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: ".
     if (const auto p = what.find(": "); p != std::string::npos) what = what.substr(p + 2);
     throw ParseError(source_name, line, column, "invalid JSON: " + what);
+  } catch (const nlohmann::json::exception& e) {
+    // E.g. out_of_range.406 "number overflow parsing '1e999'": no position is reported, so
+    // find the quoted token in the text.
+    std::string what = e.what();
+    if (const auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    std::size_t line = 0, column = 0;
+    const auto q1 = what.find('\'');
+    const auto q2 = q1 == std::string::npos ? q1 : what.find('\'', q1 + 1);
+    if (q2 != std::string::npos && q2 > q1 + 1) {
+      if (const auto at = text.find(what.substr(q1 + 1, q2 - q1 - 1)); at != text.npos) {
+        std::tie(line, column) = lineColumn(text, at);
+      }
+    }
+    throw ParseError(source_name, line, column, "invalid JSON: " + what);
   }
 }
 

@@ -101,3 +101,11 @@ TEST_CASE("json dataset: non-rigid poses", "[io][json]") {
   checkLocation(f.read(replaced(kValid, "300], [0, 0, 0, 1]]", "300], [0, 0, 1, 1]]")), f.path, 9,
                 71, "/observations/0/base_T_tool/3");
 }
+
+TEST_CASE("json dataset: a number too large for a double is located", "[io][json]") {
+  File f;
+  // Found by the fuzzer: nlohmann reports overflow as out_of_range, not parse_error, and
+  // without a position (line 10, column 21 is the number).
+  checkLocation(f.read(replaced(kValid, "[-5, 20]", "[1e999, 20]")), f.path, 10, 21,
+                "number overflow");
+}
