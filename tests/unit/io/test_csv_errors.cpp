@@ -190,4 +190,6 @@ TEST_CASE("csv errors: tags", "[io][csv]") {
         std::vector<std::string>{"eval", "rot_x+30"});
   // "a;;b": the empty second tag starts at column 34 (tags field at 32, "a;" before it).
   checkLocation(f.read(header + "0,1,2,3,1,0,0,0,1,0,0,0,1,5,20,a;;b\n"), f.csv, 2, 34, "'tags'");
+  // Bytes that are not UTF-8 (a Latin-1 "e acute") could not be written to JSON: rejected.
+  checkLocation(f.read(header + "0,1,2,3,1,0,0,0,1,0,0,0,1,5,20,caf\xE9\n"), f.csv, 2, 32, "UTF-8");
 }
