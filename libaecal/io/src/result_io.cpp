@@ -118,7 +118,9 @@ ojson resultToOrderedJson(const CalibrationResult& r) {
         {"verdict", r.observability.verdict},
         {"singular_values",
          numbers(r.observability.singular_values.data(), r.observability.singular_values.size())},
-        {"condition_number", detail::numberToJson(r.observability.condition_number)}}},
+        {"condition_number", detail::numberToJson(r.observability.condition_number)},
+        {"threshold", detail::numberToJson(r.observability.threshold)},
+        {"message", r.observability.message}}},
       {"summary", summaryToJson(r.summary)},
       {"stages", std::move(stages)},
       {"residuals_mm", numbers(r.residuals_mm.data(), r.residuals_mm.size())},
@@ -186,7 +188,8 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
     r.corner_sigma_mm = s;
   }
   if (const auto o = c.optionalMember("observability")) {
-    o->requireObject({"observable", "verdict", "singular_values", "condition_number"});
+    o->requireObject(
+        {"observable", "verdict", "singular_values", "condition_number", "threshold", "message"});
     r.observability.observable = o->member("observable").boolean();
     if (const auto v = o->optionalMember("verdict")) r.observability.verdict = v->string();
     if (const auto v = o->optionalMember("singular_values")) {
@@ -195,6 +198,10 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
     if (const auto v = o->optionalMember("condition_number")) {
       r.observability.condition_number = v->numberOrNonFinite();
     }
+    if (const auto v = o->optionalMember("threshold")) {
+      r.observability.threshold = v->numberOrNonFinite();
+    }
+    if (const auto v = o->optionalMember("message")) r.observability.message = v->string();
   }
   if (const auto s = c.optionalMember("summary")) r.summary = summaryFromJson(*s);
   if (const auto s = c.optionalMember("stages")) {

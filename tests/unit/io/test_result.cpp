@@ -32,6 +32,8 @@ CalibrationResult fullResult() {
   r.observability.verdict = "observable";
   r.observability.singular_values = {12.5, 3.25, 1e-3, 0.0};
   r.observability.condition_number = std::numeric_limits<double>::infinity();
+  r.observability.threshold = 1e-4;
+  r.observability.message = "smallest/largest singular value 0 < threshold 1e-4";
   r.summary = {"auto", true, 7, 120.5, 1.0 / 7.0, "converged", "ceres: cost [mm^2]", 0.0123, {}};
   r.summary.cost_history = {120.5, 3.0, 1.0 / 7.0, std::numeric_limits<double>::quiet_NaN()};
   SolverSummary cf{"closed-form", true, 1, 0, 3.5, "converged", "linear", 1e-4, {}};
@@ -60,6 +62,8 @@ void requireSame(const CalibrationResult& a, const CalibrationResult& b) {
   REQUIRE(a.observability.verdict == b.observability.verdict);
   REQUIRE(a.observability.singular_values == b.observability.singular_values);
   REQUIRE(sameBits(a.observability.condition_number, b.observability.condition_number));
+  REQUIRE(sameBits(a.observability.threshold, b.observability.threshold));
+  REQUIRE(a.observability.message == b.observability.message);
   const auto same_summary = [](const SolverSummary& x, const SolverSummary& y) {
     REQUIRE(x.solver == y.solver);
     REQUIRE(x.converged == y.converged);

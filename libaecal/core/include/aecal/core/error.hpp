@@ -62,10 +62,13 @@ class ParseError : public IoError {
  private:
   static std::string format(const std::string& file, std::size_t line, std::size_t column,
                             const std::string& what) {
+    // Built with append, not operator+ on temporaries: GCC 12 reports a false -Wrestrict for
+    // the latter once inlined at -O2 (GCC bug 105329).
     std::string where = file;
-    if (line > 0) where += ":" + std::to_string(line);
-    if (column > 0) where += ":" + std::to_string(column);
-    return where + ": " + what;
+    if (line > 0) where.append(":").append(std::to_string(line));
+    if (column > 0) where.append(":").append(std::to_string(column));
+    where.append(": ").append(what);
+    return where;
   }
   std::string file_;
   std::size_t line_;
