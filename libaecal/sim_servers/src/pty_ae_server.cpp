@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/sim_servers/sim_controller.hpp"
 
 namespace aecal::sim_servers {
 namespace {
@@ -279,6 +280,14 @@ PtyAeServerStats PtyAeServer::stats() const {
 std::string PtyAeServer::lastError() const {
   const std::lock_guard<std::mutex> lock(m_);
   return last_error_;
+}
+
+PtyAeServer::Source simAeSource(SimController& controller, std::chrono::milliseconds timeout) {
+  return [&controller, timeout]() -> std::optional<AeReading> {
+    const std::lock_guard<std::recursive_mutex> lock(controller.worldMutex());
+    controller.snapshot();  // world -> wall time, even with no RTDE client driving it
+    return controller.world().ae().read(timeout);
+  };
 }
 
 }  // namespace aecal::sim_servers

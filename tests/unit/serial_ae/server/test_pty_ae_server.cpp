@@ -23,6 +23,7 @@
 #include "aecal/serial_ae/serial_ae_sensor.hpp"
 #include "aecal/sim/world.hpp"
 #include "aecal/sim_servers/pty_ae_server.hpp"
+#include "aecal/sim_servers/sim_controller.hpp"
 
 using namespace std::chrono_literals;
 using aecal::AeReading;
@@ -312,6 +313,38 @@ TEST_CASE("the simulated board's unplug fault unplugs the pty; its return replug
   CHECK(server.stats().unplugs == 1);
   CHECK(server.stats().plugs == 2);
   CHECK(server.stats().no_reading >= 10);
+}
+
+TEST_CASE("behind a SimController, a timed AE unplug ends on wall time with no RTDE client",
+          "[serial_ae][pty_server][sim]") {
+  // aecal-sim's set-up: simulated time follows the wall clock (x10 here, so 0.5 s of sim time is
+  // 50 ms), the board is unplugged during [0.5, 1.0) s of sim time, and nobody else advances
+  // the world. The server must replug once wall time has carried the world past 1.0 s.
+  aecal::sim_servers::SimControllerOptions copt;
+  copt.time_scale = 10.0;
+  aecal::sim_servers::SimController controller(aecal::sim::SimConfig{}, copt);
+  {
+    const std::lock_guard<std::recursive_mutex> lock(controller.worldMutex());
+    controller.world().addFault(
+        aecal::sim::Fault::byTime(aecal::sim::FaultKind::AeUnplugged, 0.5, 0.5));
+  }
+  PtyAeServerOptions o;
+  o.frame_rate_hz = 30.0 * copt.time_scale;
+  o.link_path = tempLinkPath("controller").string();
+  PtyAeServer server(aecal::sim_servers::simAeSource(controller), o);
+  SerialAeSensor reader = queuedReader(server.devicePath());
+  server.start();
+  CHECK_THROWS_AS(
+      [&] {
+        for (;;) reader.read(kArrives);
+      }(),
+      IoError);
+  REQUIRE(reopenWithin(reader, 3000ms));  // 50 ms of wall time after the unplug, normally
+  const AeReading r = reader.read(kArrives);
+  CHECK(r.ntotal == 128);
+  CHECK(r.t_s > 0.0);
+  server.stop();
+  CHECK(server.stats().plugs == 2);
 }
 
 TEST_CASE("with nobody reading the server never blocks, and a late reader gets fresh lines",

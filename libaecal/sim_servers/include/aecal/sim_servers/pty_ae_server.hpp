@@ -22,6 +22,8 @@
 
 namespace aecal::sim_servers {
 
+class SimController;
+
 /// How the pty AE server paces and writes.
 struct PtyAeServerOptions {
   /// Lines per wall-clock second [Hz]: the US frame rate (30 by default). For a simulator
@@ -121,5 +123,14 @@ class PtyAeServer {
   PtyAeServerStats stats_;
   std::string last_error_;
 };
+
+/// The source for the simulator's AE behind a SimController (what aecal-sim serves): under the
+/// controller's world lock, bring the world to the current wall time (SimController::snapshot)
+/// and read the next frame. Without the first step nothing advances simulated time while no
+/// RTDE client is connected and the board is unplugged (an unplugged SimAeSensor does not
+/// advance time), so a timed AE unplug fault would never end. Simulated time then leads the
+/// wall clock by at most one frame. `controller` must outlive the server.
+PtyAeServer::Source simAeSource(SimController& controller,
+                                std::chrono::milliseconds timeout = std::chrono::milliseconds(100));
 
 }  // namespace aecal::sim_servers
