@@ -224,13 +224,13 @@ TEST_CASE("Monte Carlo: the weighted estimator's corner spread matches the predi
   // truth is the Cramér-Rao bound; the ML (image-frame, whitened) estimator reaches it. A sample sd
   // from K = 200 trials has relative sd ~ 1/sqrt(2K) = 5 %, so 15 % is ~3 sd. The unweighted
   // base-frame estimator is unbiased but not efficient with these anisotropic sigmas
-  // (elevational 10x lateral, axial 0.3x): its spread must exceed the bound by more than the
-  // 15 % noise band.
+  // (elevational 6x lateral, axial 0.5x; measured 1.18-1.23x, so the margin is ~1 sd of the
+  // estimate): its spread must exceed the bound by more than the 15 % noise band.
   SyntheticOptions so;
   so.count = 50;
   so.seed = 91;
   const Dataset clean = makeSynthetic(so);
-  const NoiseSigmas sigma{0.1, 1.0, 0.03};
+  const NoiseSigmas sigma{0.1, 0.6, 0.05};
   PipelineOptions o;
   o.refine.sigma = sigma;
   o.refine.covariance_scaling = CovarianceScaling::Known;

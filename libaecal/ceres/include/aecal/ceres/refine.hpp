@@ -75,7 +75,9 @@ struct RefineOptions {
   bool compute_covariance = true;  ///< fill covariance_X, covariance_P and corner_sigma_mm
   CovarianceScaling covariance_scaling = CovarianceScaling::Conservative;
   ProbeGeometry probe;  ///< for the image corners of corner_sigma_mm
-  int max_iterations = 100;
+  /// LM iterations. Usually 3-10; with a strongly anisotropic noise model (sigma_elev /
+  /// sigma_axial ~ 30) an occasional data set crawls along a curved valley for hundreds.
+  int max_iterations = 1000;
   /// Ceres stopping tolerances (relative cost change, max-norm gradient, relative step).
   double function_tolerance = 1e-14;
   double gradient_tolerance = 1e-14;
