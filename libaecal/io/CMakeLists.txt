@@ -4,6 +4,7 @@ aecal_module(NAME io
   SOURCES
     src/csv_dataset.cpp
     src/dataset_io.cpp
+    src/export.cpp
     src/json_dataset.cpp
     src/json_reader.cpp
     src/protocol_io.cpp

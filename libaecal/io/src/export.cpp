@@ -14,7 +14,9 @@
 namespace aecal::io {
 namespace {
 
-using detail::formatDouble;
+/// Shortest round-trip decimal, with -0 written as 0 (sign flips by F = diag(-1,-1,1) make
+/// negative zeros that mean nothing and would only confuse a reader).
+std::string formatDouble(double v) { return detail::formatDouble(v == 0.0 ? 0.0 : v); }
 
 /// Whitespace-separated numbers; ParseError naming `what` on anything else.
 std::vector<double> parseNumbers(const std::string& text, const std::string& source_name,
@@ -276,6 +278,10 @@ Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string&
                    .toRotationMatrix();
   X.translation() = 1000.0 * Eigen::Vector3d(t[0], t[1], t[2]);
   return X;
+}
+
+void writeExportFile(const std::filesystem::path& path, std::string_view text) {
+  detail::writeTextFile(path, text);
 }
 
 }  // namespace aecal::io

@@ -70,4 +70,8 @@ std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFra
 /// X from that snippet.
 Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string& source_name);
 
+/// Writes an export's text to `path` atomically (temporary file + rename); IoError naming the
+/// path on failure.
+void writeExportFile(const std::filesystem::path& path, std::string_view text);
+
 }  // namespace aecal::io

@@ -4,6 +4,7 @@
 /// The formats are specified in docs/formats.md.
 
 #include "aecal/io/dataset_io.hpp"
+#include "aecal/io/export.hpp"
 #include "aecal/io/protocol_io.hpp"
 #include "aecal/io/result_io.hpp"
 #include "aecal/io/sha256.hpp"

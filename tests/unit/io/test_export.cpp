@@ -1,0 +1,134 @@
+// Exports round-trip to the same X, and each file means what its consumer expects.
+#include <cmath>
+#include <random>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/core/error.hpp"
+#include "aecal/io/export.hpp"
+#include "aecal_test/synthetic.hpp"
+
+namespace {
+
+using aecal::io::PlusImageGeometry;
+using aecal::io::RosFrames;
+
+Eigen::Isometry3d randomX(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = aecal::test::axisAngle(3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized() *
+                                      (0.5 + 2.5 * (u(rng) + 1.0) / 2.0));
+  X.translation() = Eigen::Vector3d(50 * u(rng), 50 * u(rng), 100 + 50 * u(rng));
+  return X;
+}
+
+// Numbers are written in shortest round-trip form, so the files carry X's doubles exactly; what
+// remains is the arithmetic of composing with the pixel map (PLUS) or inverting (ITK): a few
+// ulp of the largest magnitude involved (~500 mm) -> 500 * 2.2e-16 * ~10 operations ~ 1e-12.
+// The rotation passes an SVD re-orthonormalisation, also a few ulp. 1e-10 bounds both.
+constexpr double kRoundTrip = 1e-10;
+
+double maxDifference(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff();
+}
+
+}  // namespace
+
+TEST_CASE("PLUS export round-trips and maps pixels like our image frame", "[io][export]") {
+  std::mt19937_64 rng(11);
+  PlusImageGeometry g;
+  g.spacing_x_mm_per_px = 0.1;
+  g.spacing_z_mm_per_px = 0.125;
+  g.width_px = 380;
+  g.height_px = 320;
+  g.origin_u_px = 189.5;
+  g.origin_v_px = 3.0;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Isometry3d X = randomX(rng);
+    const std::string xml = aecal::io::plusTransformElement(X, g, 0.42, "2026.12.14 01:00:00");
+    REQUIRE(xml.find("From=\"Image\" To=\"Probe\"") != std::string::npos);
+    REQUIRE(xml.find("Error=\"0.42\"") != std::string::npos);
+    const Eigen::Isometry3d back = aecal::io::tool_T_imageFromPlus(xml, g, "test.xml");
+    CHECK(maxDifference(back, X) < kRoundTrip);
+  }
+  // Meaning, checked by hand: the probe-face centre pixel lands on X's origin, one column to the
+  // right moves by the lateral spacing along image x, one row down by the axial spacing along z.
+  const Eigen::Isometry3d X = randomX(rng);
+  const Eigen::Affine3d M = X * aecal::io::imageMm_T_plusPixels(g);
+  const Eigen::Vector3d centre(g.origin_u_px, g.origin_v_px, 0);
+  CHECK((M * centre - X.translation()).norm() < 1e-12 * 500);
+  CHECK((M * (centre + Eigen::Vector3d(1, 0, 0)) - X * Eigen::Vector3d(0.1, 0, 0)).norm() < 1e-10);
+  CHECK((M * (centre + Eigen::Vector3d(0, 1, 0)) - X * Eigen::Vector3d(0, 0, 0.125)).norm() <
+        1e-10);
+  // PLUS's third axis is u x v; it must stay right-handed.
+  CHECK(aecal::io::imageMm_T_plusPixels(g).linear().determinant() > 0);
+}
+
+TEST_CASE("PLUS import names what is missing or wrong", "[io][export]") {
+  PlusImageGeometry g;
+  CHECK_THROWS_WITH(aecal::io::tool_T_imageFromPlus("<Foo/>", g, "dev.xml"),
+                    Catch::Contains("dev.xml") && Catch::Contains("From=\"Image\" To=\"Probe\""));
+  CHECK_THROWS_WITH(
+      aecal::io::tool_T_imageFromPlus(
+          "<Transform From=\"Image\" To=\"Probe\" Matrix=\"1 0 0 0 0 1 0 0\"/>", g, "dev.xml"),
+      Catch::Contains("expected 16 numbers"));
+  CHECK_THROWS_AS(
+      aecal::io::tool_T_imageFromPlus(
+          "<Transform From=\"Image\" To=\"Probe\" Matrix=\"1 0 0 0 0 1 0 0 0 0 1 0 0 0 x 1\"/>", g,
+          "dev.xml"),
+      aecal::ParseError);
+  g.spacing_x_mm_per_px = 0;
+  CHECK_THROWS_AS(aecal::io::imageMm_T_plusPixels(g), aecal::InvalidArgument);
+}
+
+TEST_CASE("ITK .tfm round-trips and holds the LPS from-parent transform", "[io][export]") {
+  std::mt19937_64 rng(12);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Isometry3d X = randomX(rng);
+    const std::string tfm = aecal::io::itkTransformFile(X);
+    REQUIRE(tfm.rfind("#Insight Transform File V1.0\n", 0) == 0);
+    CHECK(maxDifference(aecal::io::tool_T_imageFromItk(tfm, "x.tfm"), X) < kRoundTrip);
+  }
+  // Meaning: for X = a pure translation t (RAS), ITK's from-parent LPS transform is a
+  // translation by -(F t) = (t_x, t_y, -t_z).
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(1, 2, 3);
+  const std::string tfm = aecal::io::itkTransformFile(X);
+  CHECK(tfm.find("Parameters: 1 0 0 0 1 0 0 0 1 1 2 -3\n") != std::string::npos);
+  CHECK_THROWS_WITH(aecal::io::tool_T_imageFromItk("hello", "x.tfm"),
+                    Catch::Contains("x.tfm:1:1") && Catch::Contains("#Insight Transform File"));
+}
+
+TEST_CASE("ROS YAML and URDF round-trip in metres", "[io][export]") {
+  std::mt19937_64 rng(13);
+  const RosFrames frames{"tool0", "us_image"};
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Isometry3d X = randomX(rng);
+    const std::string yaml = aecal::io::rosStaticTransformYaml(X, frames);
+    CHECK(maxDifference(aecal::io::tool_T_imageFromRosYaml(yaml, "x.yaml"), X) < kRoundTrip);
+    const std::string urdf = aecal::io::urdfJointSnippet(X, frames);
+    CHECK(maxDifference(aecal::io::tool_T_imageFromUrdf(urdf, "x.urdf"), X) < kRoundTrip);
+  }
+  // Gimbal lock of URDF's rpy (pitch = +-90 deg) and just next to it: roll and yaw are only
+  // defined together there; the rotation must still come back. Near the lock the angles carry
+  // error ~ eps / cos(pitch) = 2e-16 / 1e-6, still far below the tolerance.
+  for (double pitch : {M_PI / 2, -M_PI / 2, M_PI / 2 - 1e-6}) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    X.translation() = Eigen::Vector3d(10, -20, 95);
+    const std::string urdf = aecal::io::urdfJointSnippet(X, frames);
+    CHECK(maxDifference(aecal::io::tool_T_imageFromUrdf(urdf, "x.urdf"), X) < kRoundTrip);
+  }
+  // Metres and frame names as ROS expects them.
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(0, 0, 100);
+  const std::string yaml = aecal::io::rosStaticTransformYaml(X, {"tool0", "probe_image"});
+  CHECK(yaml.find("z: 0.1\n") != std::string::npos);
+  CHECK(yaml.find("frame_id: tool0") != std::string::npos);
+  CHECK(yaml.find("child_frame_id: probe_image") != std::string::npos);
+  CHECK(aecal::io::urdfJointSnippet(X, frames).find("xyz=\"0 0 0.1\"") != std::string::npos);
+}
