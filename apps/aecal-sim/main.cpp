@@ -109,7 +109,9 @@ int run(const Args& a) {
       fmt::print("ae_pty={}\n", path.empty() ? "(unplugged)" : path);
       std::fflush(stdout);
     };
-    ae = std::make_unique<PtyAeServer>(controller.world().ae(), aopt, &controller.worldMutex());
+    // simAeSource advances the world to wall time before each frame, so a timed AE unplug ends
+    // even when no RTDE client is driving the clock.
+    ae = std::make_unique<PtyAeServer>(simAeSource(controller), aopt);
     if (!a.ae_link.empty()) fmt::print("ae_link={}\n", a.ae_link);
     ae->start();
   }
