@@ -17,6 +17,7 @@
 
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
+#include "aecal/core/localisation.hpp"
 #include "aecal/sim/world.hpp"
 
 namespace fs = std::filesystem;
@@ -54,6 +55,8 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   opt.strategy = strategy;
   opt.applyStrategyPreset();
   opt.probe = cfg.probe;
+  // As `aecal collect` does: the speed of sound from the water temperature.
+  opt.probe.sos_m_per_s = waterSpeedOfSoundMPerS(cfg.water.temperature_c);
   const fs::path journal_path =
       dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
   fs::remove(journal_path);

@@ -252,17 +252,30 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
   AxisSample here = out.samples.back();
   bool accepted = false;
   int peak_visits = 0;
-  int dark_below = 0, dark_above = 0;
+  int dark_below = 0, dark_above = 0, walk = 0;
   while (room()) {
     const auto [lo, hi] = lo_hi();
     if (!fit.ok) {
-      // Monotone so far: walk towards the brighter end.
+      // One lit position, or a monotone run: probe around it, closer each time a probe comes
+      // out dark (the beam is narrower or dimmer than assumed).
+      int lit = 0;
       double tc_lo = 0, tc_hi = 0;
       for (const auto& a : out.samples) {
+        if (!(a.tc > 0)) continue;
+        ++lit;
         if (a.s_mm == lo) tc_lo = a.tc;
         if (a.s_mm == hi) tc_hi = a.tc;
       }
-      here = sampler.at(tc_hi >= tc_lo ? hi + flank : lo - flank, reads);
+      double target;
+      if (lit <= 1) {
+        const double d = flank * std::pow(0.5, 1 + walk / 2);
+        target = lo + (walk % 2 == 0 ? d : -d);
+      } else {
+        const double d = flank * std::pow(0.5, walk);
+        target = tc_hi >= tc_lo ? hi + d : lo - d;
+      }
+      here = sampler.at(target, reads);
+      if (!(here.tc > 0)) ++walk;
       fit = fitGaussian(out.samples, sigma0);
       continue;
     }
@@ -271,9 +284,11 @@ SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
     const double sig = std::clamp(fit.sigma_mm, 0.5 * sigma0, 2.0 * sigma0);
     // Peak position and width trade off unless both flanks are sampled: make sure a lit
     // sample lies at least sigma / 2 on each side of the peak.
+    // A sample beyond 2.2 sigma (TC < 9 % of the peak) carries almost no weight: it does not
+    // count as a flank.
     bool below = false, above = false;
     for (const auto& a : out.samples) {
-      if (!(a.tc > 0)) continue;
+      if (!(a.tc > 0) || std::abs(a.s_mm - mu) > 2.2 * sig) continue;
       below = below || a.s_mm < mu - 0.5 * sig;
       above = above || a.s_mm > mu + 0.5 * sig;
     }
