@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages libaecal needs, skipping those already present.
-# Non-interactive; uses sudo when not run as root. Usage: scripts/install-deps.sh
+# Non-interactive; uses sudo when not run as root.
+# Usage: scripts/install-deps.sh [--test]   (--test adds clang, for the libFuzzer tests)
 set -euo pipefail
 packages=(build-essential cmake libeigen3-dev libceres-dev libfmt-dev catch2 libcli11-dev
           nlohmann-json3-dev libasio-dev libbenchmark-dev)
+if [ "${1:-}" = "--test" ]; then
+  packages+=(clang libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <system_error>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -215,6 +216,15 @@ void runCollect(const CollectArgs& a, bool sim_requested) {
       resuming ? fs::path(a.resume)
                : (a.journal.empty() ? withSuffix(a.output, ".journal.jsonl") : fs::path(a.journal));
   const aecal::Protocol protocol = resuming ? contents->protocol : resolveProtocol(a.protocol);
+  // Outputs may name a folder that does not exist yet ("-o demo/result.json").
+  for (const fs::path& p : {journal_path, fs::path(a.output)}) {
+    std::error_code ec;
+    if (!p.parent_path().empty()) fs::create_directories(p.parent_path(), ec);
+    if (ec) {
+      throw aecal::IoError(fmt::format("cannot create folder '{}' for '{}': {}",
+                                       p.parent_path().string(), p.string(), ec.message()));
+    }
+  }
   collect::JournalWriter journal =
       resuming ? collect::JournalWriter::resume(journal_path, *contents)
                : collect::JournalWriter::create(
