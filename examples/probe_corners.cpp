@@ -6,6 +6,7 @@
 int main() {
   aecal::ProbeGeometry probe;  // the paper's 128-element, 38 mm linear probe
   std::printf("pitch %.4f mm\n", probe.pitchMm());
-  for (const auto& c : probe.corners()) std::printf("corner (%g, %g, %g) mm\n", c.x(), c.y(), c.z());
+  for (const auto& c : probe.corners())
+    std::printf("corner (%g, %g, %g) mm\n", c.x(), c.y(), c.z());
   return 0;
 }

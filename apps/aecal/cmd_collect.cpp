@@ -12,12 +12,12 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
-#include <system_error>
 #include <fstream>
 #include <iterator>
 #include <memory>
 #include <optional>
 #include <string>
+#include <system_error>
 
 #include <fmt/core.h>
 #include <CLI/CLI.hpp>

@@ -33,8 +33,8 @@ struct Exit {
 
 struct Command {
   std::string name;
-  int order;                               ///< position in --help (collect, solve, ... first)
-  std::function<void(CLI::App&)> add;      ///< adds the subcommand and its callback
+  int order;                           ///< position in --help (collect, solve, ... first)
+  std::function<void(CLI::App&)> add;  ///< adds the subcommand and its callback
 };
 
 inline std::vector<Command>& registry() {

@@ -2,8 +2,8 @@
 #include <algorithm>
 #include <cstdio>
 
-#include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <CLI/CLI.hpp>
 
 #include "aecal/core/error.hpp"
 #include "commands.hpp"

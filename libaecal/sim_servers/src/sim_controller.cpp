@@ -4,8 +4,8 @@
 #include <numbers>
 
 #include "aecal/core/error.hpp"
-#include "aecal/ur/dashboard.hpp"
 #include "aecal/core/ur_pose.hpp"
+#include "aecal/ur/dashboard.hpp"
 
 namespace aecal::sim_servers {
 namespace {

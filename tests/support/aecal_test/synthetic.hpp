@@ -18,21 +18,21 @@ namespace aecal::test {
 struct SyntheticOptions {
   int count = 50;
   std::uint64_t seed = 1;
-  double max_angle_rad = 0.5236;          ///< image tilt about each image axis, uniform in +-
-  double x_range_mm = 15.0;               ///< AE lateral position uniform in +-
+  double max_angle_rad = 0.5236;            ///< image tilt about each image axis, uniform in +-
+  double x_range_mm = 15.0;                 ///< AE lateral position uniform in +-
   double z_min_mm = 10.0, z_max_mm = 35.0;  ///< AE depth uniform in range
-  double sigma_lateral_mm = 0.0;          ///< noise on p.x
-  double sigma_elevational_mm = 0.0;      ///< noise on p.y (off mid-plane) -- kept in P, not p
-  double sigma_axial_mm = 0.0;            ///< noise on p.z
-  double sigma_pose_mm = 0.0;             ///< noise on B's translation
-  double sigma_pose_rad = 0.0;            ///< noise on B's rotation (random axis)
+  double sigma_lateral_mm = 0.0;            ///< noise on p.x
+  double sigma_elevational_mm = 0.0;        ///< noise on p.y (off mid-plane) -- kept in P, not p
+  double sigma_axial_mm = 0.0;              ///< noise on p.z
+  double sigma_pose_mm = 0.0;               ///< noise on B's translation
+  double sigma_pose_rad = 0.0;              ///< noise on B's rotation (random axis)
 };
 
 /// A non-trivial "true" X: rotated by well over 90 degrees, offset ~100 mm along the tool axis.
 inline Eigen::Isometry3d syntheticTrueX() {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(2.3, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()))
-                   .toRotationMatrix();
+  X.linear() =
+      (Eigen::AngleAxisd(2.3, Eigen::Vector3d(0.3, -0.5, 0.8).normalized())).toRotationMatrix();
   X.translation() = Eigen::Vector3d(4.0, -7.5, 102.0);
   return X;
 }
@@ -73,7 +73,8 @@ inline Dataset makeSynthetic(const SyntheticOptions& o,
     base_T_image.translation() = P - R_img * p_true;
     Observation ob;
     ob.base_T_tool = base_T_image * X.inverse();
-    ob.p_image = p + Eigen::Vector3d(o.sigma_lateral_mm * n01(rng), 0.0, o.sigma_axial_mm * n01(rng));
+    ob.p_image =
+        p + Eigen::Vector3d(o.sigma_lateral_mm * n01(rng), 0.0, o.sigma_axial_mm * n01(rng));
     if (o.sigma_pose_mm > 0 || o.sigma_pose_rad > 0) {
       Eigen::Isometry3d noise = Eigen::Isometry3d::Identity();
       noise.linear() = axisAngle(o.sigma_pose_rad * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)));

@@ -46,15 +46,15 @@ struct Observation {
 /// Ground truth, known only in simulation (or from an independent measurement).
 struct GroundTruth {
   Eigen::Isometry3d tool_T_image = Eigen::Isometry3d::Identity();  ///< true X
-  Eigen::Vector3d P_base = Eigen::Vector3d::Zero();                 ///< true AE position [mm]
+  Eigen::Vector3d P_base = Eigen::Vector3d::Zero();                ///< true AE position [mm]
   double sos_true_m_per_s = 0;  ///< speed of sound of the simulated water [m/s]
 };
 
 /// A data set and what is needed to interpret it.
 struct Dataset {
   PointUnit unit = PointUnit::Millimetre;
-  ProbeGeometry probe;      ///< geometry and the SOS used to localise the AE
-  std::string provenance;   ///< who/what made it: "aecal simulate --seed 7", "bench 2026-03-02"
+  ProbeGeometry probe;     ///< geometry and the SOS used to localise the AE
+  std::string provenance;  ///< who/what made it: "aecal simulate --seed 7", "bench 2026-03-02"
   std::optional<GroundTruth> truth;
   std::vector<Observation> observations;
 };

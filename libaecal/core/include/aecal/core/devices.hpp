@@ -57,19 +57,24 @@ enum class RobotState {
 /// Human-readable name of a RobotState.
 inline const char* toString(RobotState s) {
   switch (s) {
-    case RobotState::Ready: return "ready";
-    case RobotState::Moving: return "moving";
-    case RobotState::ProtectiveStop: return "protective stop";
-    case RobotState::EmergencyStop: return "emergency stop";
-    case RobotState::Disconnected: return "disconnected";
+    case RobotState::Ready:
+      return "ready";
+    case RobotState::Moving:
+      return "moving";
+    case RobotState::ProtectiveStop:
+      return "protective stop";
+    case RobotState::EmergencyStop:
+      return "emergency stop";
+    case RobotState::Disconnected:
+      return "disconnected";
   }
   return "unknown";
 }
 
 /// Limits of one linear (Cartesian) move of the tooltip.
 struct MoveLimits {
-  double speed_mm_per_s = 50.0;          ///< linear tool speed [mm/s]
-  double accel_mm_per_s2 = 500.0;        ///< linear tool acceleration [mm/s^2]
+  double speed_mm_per_s = 50.0;             ///< linear tool speed [mm/s]
+  double accel_mm_per_s2 = 500.0;           ///< linear tool acceleration [mm/s^2]
   double angular_speed_rad_per_s = 0.5236;  ///< rotational tool speed [rad/s] (30 deg/s)
 };
 

@@ -12,20 +12,20 @@ namespace aecal {
 
 /// One line from the AE board (paper, "AE US element").
 struct AeReading {
-  int ntotal = 0;           ///< line triggers per US frame (usually the element count)
-  double dly_samples = 0;   ///< shortest one-way time of flight [receiver samples]
-  int es = 0;               ///< 1-based element with the shortest DLY
-  int tc = 0;               ///< counts above threshold; largest at the image mid-plane
-  double t_s = 0;           ///< receipt time on the reader's Clock [s]
+  int ntotal = 0;          ///< line triggers per US frame (usually the element count)
+  double dly_samples = 0;  ///< shortest one-way time of flight [receiver samples]
+  int es = 0;              ///< 1-based element with the shortest DLY
+  int tc = 0;              ///< counts above threshold; largest at the image mid-plane
+  double t_s = 0;          ///< receipt time on the reader's Clock [s]
 };
 
 /// A linear probe and the AE receiver it is paired with.
 struct ProbeGeometry {
-  int element_count = 128;           ///< elements in the array
-  double aperture_mm = 38.0;         ///< L_probe: array length [mm]; pitch = L / n
-  double sampling_rate_hz = 40e6;    ///< f_s of the AE receiver [Hz]
-  double sos_m_per_s = 1540.0;       ///< speed of sound assumed for localisation [m/s]
-  double depth_mm = 40.0;            ///< imaging depth [mm]; used for the image corners
+  int element_count = 128;         ///< elements in the array
+  double aperture_mm = 38.0;       ///< L_probe: array length [mm]; pitch = L / n
+  double sampling_rate_hz = 40e6;  ///< f_s of the AE receiver [Hz]
+  double sos_m_per_s = 1540.0;     ///< speed of sound assumed for localisation [m/s]
+  double depth_mm = 40.0;          ///< imaging depth [mm]; used for the image corners
 
   double pitchMm() const { return aperture_mm / element_count; }
 

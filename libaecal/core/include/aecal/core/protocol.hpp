@@ -69,9 +69,9 @@ inline Protocol axisSweep(std::string name, std::string description,
 /// image axes, two AE positions (translations) each, and two extra points at zero rotation.
 /// 14 targets.
 inline Protocol quickProtocol() {
-  return detail::axisSweep("quick",
-                           "paper Exp. III: +-30 deg about x, y, z; 2 positions each; 2 at 0",
-                           {-30.0, 30.0}, {{-10.0, 18.0}, {10.0, 30.0}}, {{-12.0, 25.0}, {12.0, 15.0}});
+  return detail::axisSweep(
+      "quick", "paper Exp. III: +-30 deg about x, y, z; 2 positions each; 2 at 0", {-30.0, 30.0},
+      {{-10.0, 18.0}, {10.0, 30.0}}, {{-12.0, 25.0}, {12.0, 15.0}});
 }
 
 /// A 40-target protocol like the paper's Experiment II: +-15 and +-30 degrees about each image

@@ -15,14 +15,14 @@ namespace aecal {
 
 /// How a solver run ended. A solver never throws for "did not converge": it says so here.
 struct SolverSummary {
-  std::string solver;          ///< "closed-form", "gd", "ceres", "ransac", "auto"
-  bool converged = false;      ///< reached its convergence criterion
+  std::string solver;      ///< "closed-form", "gd", "ceres", "ransac", "auto"
+  bool converged = false;  ///< reached its convergence criterion
   int iterations = 0;
-  double initial_cost = 0;     ///< solver's own cost at start (see `message` for its units)
-  double final_cost = 0;       ///< and at the end
-  std::string termination;     ///< short reason: "converged", "max iterations", "rank deficient"
-  std::string message;         ///< one human sentence
-  double wall_time_s = 0;      ///< [s]
+  double initial_cost = 0;  ///< solver's own cost at start (see `message` for its units)
+  double final_cost = 0;    ///< and at the end
+  std::string termination;  ///< short reason: "converged", "max iterations", "rank deficient"
+  std::string message;      ///< one human sentence
+  double wall_time_s = 0;   ///< [s]
   std::vector<double> cost_history;  ///< cost per iteration, for the report
 
   /// True when the result can be used as a calibration.
@@ -59,11 +59,11 @@ struct CalibrationResult {
   /// Predicted 1-sigma of the four image corners in the tool frame [mm] (norm of per-axis sigma).
   std::optional<Eigen::Vector4d> corner_sigma_mm;
   Observability observability;
-  SolverSummary summary;               ///< of the whole pipeline
-  std::vector<SolverSummary> stages;   ///< each stage in order (closed form, ransac, ceres, ...)
-  std::vector<double> residuals_mm;    ///< |B_i X p_i - P| per observation, input order [mm]
-  std::vector<std::size_t> rejected;   ///< 0-based indices of observations rejected as outliers
-  std::string input_sha256;            ///< checksum(s) of the input data file(s), if known
+  SolverSummary summary;              ///< of the whole pipeline
+  std::vector<SolverSummary> stages;  ///< each stage in order (closed form, ransac, ceres, ...)
+  std::vector<double> residuals_mm;   ///< |B_i X p_i - P| per observation, input order [mm]
+  std::vector<std::size_t> rejected;  ///< 0-based indices of observations rejected as outliers
+  std::string input_sha256;           ///< checksum(s) of the input data file(s), if known
 };
 
 }  // namespace aecal
