@@ -66,6 +66,41 @@ void BM_GradientDescentFromIdentity(benchmark::State& state) {
   counters(state, n, r);
 }
 
+/// The paper's solver from a near guess (the paper's X_1: here the closed-form X turned by 5 deg
+/// and shifted by 5 mm), run for exactly as many iterations as it needs to reach the cost of the
+/// auto pipeline's X (in GD's own cost), so that "GD reaching the same cost" is what is timed.
+/// The iteration count is found once, outside the timed loop, from one long run's cost history.
+void BM_GradientDescentToAutoCost(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const aecal::Dataset& d = data(n);
+  const double target = aecal::gdCost(d.observations, aecal::calibrate(d).tool_T_image);
+  Eigen::Isometry3d X0 = aecal::solveClosedForm(d.observations).tool_T_image;
+  X0.linear() = X0.linear() *
+                aecal::test::axisAngle(5.0 * M_PI / 180.0 * Eigen::Vector3d(1, 1, 1).normalized());
+  X0.translation() += Eigen::Vector3d(3, -4, 0);  // 5 mm
+  aecal::GdOptions probe;
+  probe.max_iterations = 200000;
+  probe.gradient_tolerance = 0;
+  probe.function_tolerance = 0;
+  const aecal::CalibrationResult full = aecal::solveGradientDescent(d.observations, X0, probe);
+  const auto& h = full.summary.cost_history;
+  std::size_t k = 0;
+  while (k < h.size() && h[k] > target) ++k;
+  if (k == h.size()) {
+    state.SkipWithError("GD did not reach the auto pipeline's cost within 200000 iterations");
+    return;
+  }
+  aecal::GdOptions o = probe;
+  o.max_iterations = static_cast<int>(k);
+  aecal::CalibrationResult r;
+  for (auto _ : state) {
+    r = aecal::solveGradientDescent(d.observations, X0, o);
+    benchmark::DoNotOptimize(r.tool_T_image);
+  }
+  counters(state, n, r);
+  state.counters["target_cost"] = target;
+}
+
 /// Ceres alone from the closed form, with covariance.
 void BM_Ceres(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -118,6 +153,7 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_ClosedForm)->Apply(sizes);
 BENCHMARK(BM_GradientDescentFromIdentity)->Apply(sizes);
+BENCHMARK(BM_GradientDescentToAutoCost)->Arg(14)->Arg(50)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Ceres)->Apply(sizes);
 BENCHMARK(BM_Auto)->Apply(sizes);
 BENCHMARK(BM_Bootstrap1000)->Arg(50)->Unit(benchmark::kMillisecond);
