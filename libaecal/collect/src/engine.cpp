@@ -13,7 +13,7 @@
 #include "aecal/core/localisation.hpp"
 #include "aecal/core/motion.hpp"
 #if AECAL_COLLECT_HAVE_CERES
-#include "aecal/ceres/refine.hpp"
+#include "aecal/ceres/pipeline.hpp"
 #endif
 
 namespace aecal::collect {
@@ -86,10 +86,15 @@ std::optional<CalibrationResult> estimateCalibration(const std::vector<Observati
   CalibrationResult cf = solveClosedForm(observations);
   if (!cf.observability.observable || !cf.summary.converged) return std::nullopt;
 #if AECAL_COLLECT_HAVE_CERES
-  RefineOptions ro;
-  ro.probe = probe;
-  CalibrationResult refined = refine(observations, cf, ro);
-  if (refined.summary.converged) return refined;
+  // The same auto pipeline as the final solve (closed form -> RANSAC when an observation looks
+  // like an outlier -> Ceres + covariance), so the corner sigma shown during the run is the one
+  // the result will report. A plain refine kept a bad observation in, and the covariance's
+  // chi-square scaling then inflated the online sigma 2-6x above the final one.
+  Dataset d;
+  d.probe = probe;
+  d.observations = observations;
+  CalibrationResult refined = calibrate(d);
+  if (refined.observability.observable && refined.summary.converged) return refined;
 #else
   (void)probe;
 #endif

@@ -167,8 +167,8 @@ class Collector {
 };
 
 /// Online / final estimate from observations: closed form, then (when aecal::ceres is built)
-/// the Ceres refinement with covariance and predicted corner sigmas. std::nullopt when the
-/// data cannot determine X yet.
+/// the default `auto` pipeline (RANSAC when outliers are suspected, Ceres with covariance and
+/// predicted corner sigmas). std::nullopt when the data cannot determine X yet.
 std::optional<CalibrationResult> estimateCalibration(const std::vector<Observation>& observations,
                                                      const ProbeGeometry& probe);
 
