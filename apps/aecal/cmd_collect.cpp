@@ -104,9 +104,11 @@ class ProgressLine {
   explicit ProgressLine(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
   void operator()(const aecal::collect::Progress& p) {
     if (quiet_) return;
-    const bool recorded = p.recorded != last_recorded_;
+    // Off a terminal: a line per recorded observation and per new online estimate.
+    const bool changed = p.recorded != last_recorded_ || p.corner_sigma_mm != last_sigma_;
     last_recorded_ = p.recorded;
-    if (!tty_ && !recorded) return;
+    last_sigma_ = p.corner_sigma_mm;
+    if (!tty_ && !changed) return;
     std::string line =
         p.k == 0
             ? fmt::format("origin     {:<10}", aecal::collect::toString(p.phase))
@@ -131,6 +133,7 @@ class ProgressLine {
   bool quiet_, tty_;
   bool printed_ = false;
   std::size_t last_recorded_ = 0;
+  std::optional<double> last_sigma_;
 };
 
 std::string fmtMatrix(const Eigen::Matrix4d& M) {

@@ -87,9 +87,8 @@ std::optional<CalibrationResult> estimateCalibration(const std::vector<Observati
   if (!cf.observability.observable || !cf.summary.converged) return std::nullopt;
 #if AECAL_COLLECT_HAVE_CERES
   // The same auto pipeline as the final solve (closed form -> RANSAC when an observation looks
-  // like an outlier -> Ceres + covariance), so the corner sigma shown during the run is the one
-  // the result will report. A plain refine kept a bad observation in, and the covariance's
-  // chi-square scaling then inflated the online sigma 2-6x above the final one.
+  // like an outlier -> Ceres + covariance), so that a bad observation is treated online as it
+  // will be in the result, and the last online sigma is the one the result reports.
   Dataset d;
   d.probe = probe;
   d.observations = observations;
@@ -500,6 +499,7 @@ struct Collector::Impl {
     frame.P_base = estimate->P_base;
     journal.writeEstimate(recorded.size(), estimate->tool_T_image, estimate->corner_sigma_mm,
                           clock.nowS());
+    report(Phase::Estimating);  // show the new sigma now, not one observation late
   }
 };
 
