@@ -34,21 +34,9 @@ std::optional<rtde::FieldType> inputVariableType(std::string_view name) {
       name == "configurable_digital_output_mask" || name == "configurable_digital_output") {
     return F::Uint8;
   }
-  const auto numbered = [&](std::string_view prefix, int lo, int hi) {
-    if (!name.starts_with(prefix)) return false;
-    const std::string_view digits = name.substr(prefix.size());
-    if (digits.empty() || digits.size() > 3 || (digits.size() > 1 && digits[0] == '0'))
-      return false;
-    int n = 0;
-    for (char c : digits) {
-      if (c < '0' || c > '9') return false;
-      n = n * 10 + (c - '0');
-    }
-    return n >= lo && n <= hi;
-  };
-  if (numbered("input_bit_register_", 64, 127)) return F::Bool;
-  if (numbered("input_int_register_", 0, 47)) return F::Int32;
-  if (numbered("input_double_register_", 0, 47)) return F::Double;
+  if (rtde::isNumberedRegister(name, "input_bit_register_", 64, 127)) return F::Bool;
+  if (rtde::isNumberedRegister(name, "input_int_register_", 0, 47)) return F::Int32;
+  if (rtde::isNumberedRegister(name, "input_double_register_", 0, 47)) return F::Double;
   return std::nullopt;
 }
 

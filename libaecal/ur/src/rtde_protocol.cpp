@@ -529,6 +529,18 @@ std::vector<std::uint8_t> dataPackagePayload(int protocol_version, const Recipe&
   return std::move(w.out);
 }
 
+bool isNumberedRegister(std::string_view name, std::string_view prefix, int lo, int hi) {
+  if (!name.starts_with(prefix)) return false;
+  const std::string_view digits = name.substr(prefix.size());
+  if (digits.empty() || digits.size() > 3 || (digits.size() > 1 && digits[0] == '0')) return false;
+  int n = 0;
+  for (char c : digits) {
+    if (c < '0' || c > '9') return false;
+    n = n * 10 + (c - '0');
+  }
+  return n >= lo && n <= hi;
+}
+
 std::optional<FieldType> outputVariableType(std::string_view name) {
   struct Entry {
     std::string_view name;
@@ -605,22 +617,9 @@ std::optional<FieldType> outputVariableType(std::string_view name) {
   for (const auto& e : kTable) {
     if (e.name == name) return e.type;
   }
-  // Numbered registers: output_{bit,int,double}_register_<n>.
-  const auto numbered = [&](std::string_view prefix, int lo, int hi) {
-    if (name.substr(0, prefix.size()) != prefix) return false;
-    const std::string_view digits = name.substr(prefix.size());
-    if (digits.empty() || digits.size() > 3 || (digits.size() > 1 && digits[0] == '0'))
-      return false;
-    int n = 0;
-    for (char c : digits) {
-      if (c < '0' || c > '9') return false;
-      n = n * 10 + (c - '0');
-    }
-    return n >= lo && n <= hi;
-  };
-  if (numbered("output_bit_register_", 64, 127)) return F::Bool;
-  if (numbered("output_int_register_", 0, 47)) return F::Int32;
-  if (numbered("output_double_register_", 0, 47)) return F::Double;
+  if (isNumberedRegister(name, "output_bit_register_", 64, 127)) return F::Bool;
+  if (isNumberedRegister(name, "output_int_register_", 0, 47)) return F::Int32;
+  if (isNumberedRegister(name, "output_double_register_", 0, 47)) return F::Double;
   return std::nullopt;
 }
 

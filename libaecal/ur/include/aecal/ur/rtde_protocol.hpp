@@ -194,6 +194,10 @@ std::vector<std::uint8_t> dataPackagePayload(int protocol_version, const Recipe&
 /// runtime_state -> UINT32, output_int_register_0..47 -> INT32, ...); nullopt = NOT_FOUND.
 std::optional<FieldType> outputVariableType(std::string_view name);
 
+/// True when `name` is `prefix` followed by a register number in [lo, hi] written without
+/// leading zeros ("output_int_register_7"), as the controller names its numbered registers.
+bool isNumberedRegister(std::string_view name, std::string_view prefix, int lo, int hi);
+
 // ---- controller constants used by the adapter and the simulator ------------------------
 
 /// `robot_mode` values (RTDE INT32).
