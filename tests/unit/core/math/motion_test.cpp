@@ -11,21 +11,15 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/core/motion.hpp"
+#include "aecal_test/random.hpp"
 
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kPi = 3.14159265358979323846;
 
-Eigen::Vector3d randomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-}
-
-Eigen::Matrix3d randomRotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
-}
+using aecal::test::randomRotation;
+using aecal::test::randomUnit;
 
 Eigen::Isometry3d pose(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

@@ -13,6 +13,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "aecal/core/se3.hpp"
+#include "aecal_test/random.hpp"
 
 namespace {
 
@@ -44,17 +45,8 @@ std::vector<double> specialAngles() {
           kPi - 1e-6};
 }
 
-Eigen::Vector3d randomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  Eigen::Vector3d v(n01(rng), n01(rng), n01(rng));
-  return v.normalized();
-}
-
-// Uniformly random rotation from a seeded generator (normalised Gaussian quaternion).
-Eigen::Matrix3d randomRotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
-}
+using aecal::test::randomRotation;
+using aecal::test::randomUnit;
 
 // Rotation vectors: every special angle about random axes, plus uniformly random angles in
 // [0, max_angle).

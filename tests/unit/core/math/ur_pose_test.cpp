@@ -10,22 +10,15 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/core/ur_pose.hpp"
+#include "aecal_test/random.hpp"
 
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kPi = 3.14159265358979323846;
 
-Eigen::Vector3d randomUnit(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-}
-
-// Uniformly random rotation from a seeded generator (normalised Gaussian quaternion).
-Eigen::Matrix3d randomRotation(std::mt19937_64& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized().toRotationMatrix();
-}
+using aecal::test::randomRotation;
+using aecal::test::randomUnit;
 
 aecal::UrPose urPose(const Eigen::Vector3d& t_m, const Eigen::Vector3d& r) {
   aecal::UrPose p;
