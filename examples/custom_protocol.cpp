@@ -11,7 +11,6 @@
 #include "aecal/ceres/pipeline.hpp"
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
-#include "aecal/core/localisation.hpp"
 #include "aecal/sim/world.hpp"
 
 int main(int argc, char** argv) {
@@ -32,16 +31,13 @@ int main(int argc, char** argv) {
           protocol.targets.push_back(t);
         }
 
-    sim::World world;      // default simulated bench (seed 1)
-    collect::Teach teach;  // what the user teaches: O, Px, Py and the measured probe offset
-    teach.base_T_tool_O = world.taught().base_T_tool_O;
-    teach.base_t_Px = world.taught().base_T_tool_Px.translation();
-    teach.base_t_Py = world.taught().base_T_tool_Py.translation();
-    teach.tool_t_image_offset = world.taught().tool_t_image_offset;
+    sim::World world;  // default simulated bench (seed 1)
+    // What the user teaches: O, Px, Py and the measured probe offset.
+    const Teach teach = world.teach();
 
     collect::CollectOptions options;  // the fast strategy, default limits
-    options.probe = world.config().probe;
-    options.probe.sos_m_per_s = waterSpeedOfSoundMPerS(world.config().water.temperature_c);
+    // The probe, localising with the speed of sound of the water's temperature.
+    options.probe = world.localisingProbe();
     collect::JournalWriter journal = collect::JournalWriter::create(
         journal_path, protocol, teach, options.probe, options.strategy, {});
     collect::Collector collector(world.robot(), world.ae(), world.clock(), protocol, teach, options,

@@ -282,8 +282,8 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
 aecal::collect::Teach chooseTeach(const CollectArgs& a, CollectWorld* world,
                                   const aecal::collect::JournalContents* contents) {
   if (contents) return contents->teach;
-  if (!a.teach.empty()) return aecal::cli::teachFromFile(aecal::io::readTeach(a.teach));
-  if (auto* sim = dynamic_cast<aecal::cli::SimCollectWorld*>(world)) return sim->teach();
+  if (!a.teach.empty()) return aecal::io::readTeach(a.teach);
+  if (aecal::sim::World* sim = world ? world->simWorld() : nullptr) return sim->teach();
   throw aecal::InvalidArgument(
       "real hardware needs the taught poses: --teach FILE (record them with 'aecal teach "
       "--robot HOST -o teach.json', docs/collect.md 'On real hardware')");

@@ -73,16 +73,6 @@ class SimCollectWorld final : public CollectWorld {
   std::string description() const override { return "simulated world"; }
   sim::World* simWorld() override { return &world_; }
 
-  /// What the simulated user taught (with realistic errors).
-  collect::Teach teach() const {
-    collect::Teach t;
-    t.base_T_tool_O = world_.taught().base_T_tool_O;
-    t.base_t_Px = world_.taught().base_T_tool_Px.translation();
-    t.base_t_Py = world_.taught().base_T_tool_Py.translation();
-    t.tool_t_image_offset = world_.taught().tool_t_image_offset;
-    return t;
-  }
-
  private:
   sim::World world_;
 };
@@ -94,17 +84,6 @@ struct HardwareEndpoints {
   std::optional<int> rtde_port, secondary_port, dashboard_port;
   int baud = 115200;
 };
-
-/// The teach file's content as the engine's Teach.
-inline collect::Teach teachFromFile(const io::TeachFile& f) {
-  collect::Teach t;
-  t.base_T_tool_O = f.base_T_tool_O;
-  t.base_t_Px = f.base_t_Px;
-  t.base_t_Py = f.base_t_Py;
-  t.tool_t_image_offset = f.tool_t_image_offset;
-  t.base_up = f.base_up;
-  return t;
-}
 
 #ifdef AECAL_CLI_HAVE_HARDWARE
 

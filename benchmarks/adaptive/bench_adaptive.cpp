@@ -25,7 +25,6 @@
 #include "aecal/collect/adaptive.hpp"
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
-#include "aecal/core/localisation.hpp"
 #include "aecal/core/uncertainty.hpp"
 #include "aecal/sim/world.hpp"
 
@@ -33,15 +32,6 @@ namespace fs = std::filesystem;
 using namespace aecal;
 
 namespace {
-
-collect::Teach teachFrom(const sim::World& w) {
-  collect::Teach t;
-  t.base_T_tool_O = w.taught().base_T_tool_O;
-  t.base_t_Px = w.taught().base_T_tool_Px.translation();
-  t.base_t_Py = w.taught().base_T_tool_Py.translation();
-  t.tool_t_image_offset = w.taught().tool_t_image_offset;
-  return t;
-}
 
 /// One solve of a prefix of a run.
 struct Solve {
@@ -84,8 +74,7 @@ Run runOnce(bool adaptive, const collect::AdaptiveOptions& ao, std::uint64_t see
   sim::World world(cfg);
   collect::CollectOptions opt;
   opt.applyStrategyPreset();
-  opt.probe = cfg.probe;
-  opt.probe.sos_m_per_s = waterSpeedOfSoundMPerS(cfg.water.temperature_c);
+  opt.probe = world.localisingProbe();
   Protocol protocol = quickProtocol();
   if (adaptive) {
     collect::AdaptivePlan plan = collect::makeAdaptivePlan(ao);
@@ -96,8 +85,8 @@ Run runOnce(bool adaptive, const collect::AdaptiveOptions& ao, std::uint64_t see
   fs::remove(path);
   const auto wall0 = std::chrono::steady_clock::now();
   collect::JournalWriter journal =
-      collect::JournalWriter::create(path, protocol, teachFrom(world), opt.probe, "fast", {});
-  collect::Collector c(world.robot(), world.ae(), world.clock(), protocol, teachFrom(world), opt,
+      collect::JournalWriter::create(path, protocol, world.teach(), opt.probe, "fast", {});
+  collect::Collector c(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt,
                        journal);
   const double t0 = world.nowS();
   const collect::CollectReport rep = c.run();

@@ -18,7 +18,6 @@
 
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
-#include "aecal/core/localisation.hpp"
 #include "aecal/sim/world.hpp"
 
 namespace fs = std::filesystem;
@@ -89,15 +88,6 @@ class MeteredAe final : public AeSensor {
   Meter& m_;
 };
 
-collect::Teach teachFrom(const sim::World& w) {
-  collect::Teach t;
-  t.base_T_tool_O = w.taught().base_T_tool_O;
-  t.base_t_Px = w.taught().base_T_tool_Px.translation();
-  t.base_t_Py = w.taught().base_T_tool_Py.translation();
-  t.tool_t_image_offset = w.taught().tool_t_image_offset;
-  return t;
-}
-
 RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uint64_t seed,
                  const fs::path& dir) {
   sim::SimConfig cfg;
@@ -106,19 +96,17 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   collect::CollectOptions opt;
   opt.strategy = strategy;
   opt.applyStrategyPreset();
-  opt.probe = cfg.probe;
-  // As `aecal collect` does: the speed of sound from the water temperature.
-  opt.probe.sos_m_per_s = waterSpeedOfSoundMPerS(cfg.water.temperature_c);
+  opt.probe = world.localisingProbe();  // as `aecal collect` does: SOS from the water
   const fs::path journal_path =
       dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
   fs::remove(journal_path);
   const auto wall0 = std::chrono::steady_clock::now();
   collect::JournalWriter journal = collect::JournalWriter::create(
-      journal_path, protocol, teachFrom(world), opt.probe, strategy, {});
+      journal_path, protocol, world.teach(), opt.probe, strategy, {});
   Meter meter{world};
   MeteredRobot robot(meter);
   MeteredAe ae(meter);
-  collect::Collector collector(robot, ae, world.clock(), protocol, teachFrom(world), opt, journal);
+  collect::Collector collector(robot, ae, world.clock(), protocol, world.teach(), opt, journal);
   std::vector<double> errors;
   std::size_t seen = 0;
   const double t0 = world.nowS();

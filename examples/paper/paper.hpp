@@ -98,28 +98,10 @@ struct CollectionRun {
   std::size_t skipped = 0;  ///< manual: poses given up (AE not lit: beyond the directivity cut-off)
 };
 
-/// The user's teach-in as the collection engine takes it, from the world's taught poses.
-inline collect::Teach teachFrom(const sim::World& world) {
-  collect::Teach t;
-  t.base_T_tool_O = world.taught().base_T_tool_O;
-  t.base_t_Px = world.taught().base_T_tool_Px.translation();
-  t.base_t_Py = world.taught().base_T_tool_Py.translation();
-  t.tool_t_image_offset = world.taught().tool_t_image_offset;
-  return t;
-}
-
-/// The probe as the collections localise with it (Eq. 1-2): the world's geometry with the
-/// speed of sound of the water temperature (Marczak 1997), as `aecal collect` does.
-inline ProbeGeometry localisingProbe(const sim::World& world) {
-  ProbeGeometry probe = world.config().probe;
-  probe.sos_m_per_s = waterSpeedOfSoundMPerS(world.config().water.temperature_c);
-  return probe;
-}
-
 /// X1 of the paper ("an initial matrix close to the calibration matrix"): the estimate of X
 /// from the taught poses (MATH.md), a few degrees and millimetres off X_true.
 inline Eigen::Isometry3d nearGuess(const sim::World& world) {
-  return collect::estimateFromTeach(teachFrom(world)).tool_T_image;
+  return collect::estimateFromTeach(world.teach()).tool_T_image;
 }
 
 namespace detail {
@@ -148,15 +130,15 @@ inline CollectionRun collectAutomatic(sim::World& world, const Protocol& protoco
   collect::CollectOptions opt;
   opt.strategy = strategy;
   opt.applyStrategyPreset();
-  opt.probe = localisingProbe(world);
+  opt.probe = world.localisingProbe();
   opt.target_source = std::move(source);
   const fs::path journal_path = detail::scratchJournal(protocol.name);
   CollectionRun run;
   {
     collect::JournalWriter journal = collect::JournalWriter::create(
-        journal_path, protocol, teachFrom(world), opt.probe, strategy, {});
-    collect::Collector collector(world.robot(), world.ae(), world.clock(), protocol,
-                                 teachFrom(world), opt, journal);
+        journal_path, protocol, world.teach(), opt.probe, strategy, {});
+    collect::Collector collector(world.robot(), world.ae(), world.clock(), protocol, world.teach(),
+                                 opt, journal);
     std::size_t seen = 0;
     const double t0 = world.nowS();
     const collect::CollectReport rep = collector.run(nullptr, [&](const collect::Progress& p) {
@@ -259,7 +241,7 @@ struct ManualOptions {
 inline CollectionRun collectManual(sim::World& world, const ManualOptions& options = {}) {
   options.validate();
   const sim::SimConfig& cfg = world.config();
-  const ProbeGeometry probe = localisingProbe(world);
+  const ProbeGeometry probe = world.localisingProbe();
   std::mt19937_64& rng = world.rng();
   std::normal_distribution<double> n01(0.0, 1.0);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -468,7 +450,7 @@ inline Exp1Result runExperiment1(const Exp1Options& options) {
   std::vector<CalibrationResult> calibrations;
   std::vector<std::vector<Observation>> evaluations;
   std::vector<Eigen::Isometry3d> truths;
-  const ProbeGeometry probe = localisingProbe(world);
+  const ProbeGeometry probe = world.localisingProbe();
   for (int c = 0; c < 2; ++c) {
     if (c == 1) world.remount();
     truths.push_back(world.trueToolTImage());
@@ -571,7 +553,7 @@ inline Exp2Result runExperiment2(const Exp2Options& options) {
   cfg.seed = options.seed;
   sim::World world(cfg);
   std::mt19937_64 seg_rng(options.seed ^ 0x5e9u);
-  const ProbeGeometry probe = localisingProbe(world);
+  const ProbeGeometry probe = world.localisingProbe();
   Exp2Result r;
   CollectionRun a = collectAutomatic(world, options.automatic);
   if (!a.completed) {
@@ -739,7 +721,7 @@ inline Exp3Result runExperiment3(const Exp3Options& options) {
       sim::SimConfig cfg;
       cfg.seed = options.seed + static_cast<std::uint64_t>(k);
       sim::World world(cfg);
-      probe = localisingProbe(world);
+      probe = world.localisingProbe();
       CollectionRun run;
       if (collection == "automatic") {
         run = collectAutomatic(world, options.automatic);

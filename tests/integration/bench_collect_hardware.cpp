@@ -164,10 +164,7 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
   {
     std::lock_guard lk(bench.controller.worldMutex());
     const sim::World& w = bench.controller.world();
-    teach.base_T_tool_O = w.taught().base_T_tool_O;
-    teach.base_t_Px = w.taught().base_T_tool_Px.translation();
-    teach.base_t_Py = w.taught().base_T_tool_Py.translation();
-    teach.tool_t_image_offset = w.taught().tool_t_image_offset;
+    static_cast<Teach&>(teach) = w.teach();
     water_c = w.config().water.temperature_c;
     X_true = w.trueToolTImage();
     probe = w.config().probe;

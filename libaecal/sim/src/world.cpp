@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/localisation.hpp"
 #include "aecal/sim/physics.hpp"
 
 namespace aecal::sim {
@@ -714,6 +715,23 @@ Eigen::Isometry3d World::toolPoseSeeing(const Eigen::Vector3d& p_image,
 }
 
 const TaughtPoses& World::taught() const { return s_->taught; }
+
+Teach World::teach() const {
+  const TaughtPoses& taught = s_->taught;
+  Teach t;
+  t.base_T_tool_O = taught.base_T_tool_O;
+  t.base_t_Px = taught.base_T_tool_Px.translation();
+  t.base_t_Py = taught.base_T_tool_Py.translation();
+  t.tool_t_image_offset = taught.tool_t_image_offset;
+  t.base_up = Eigen::Vector3d::UnitZ();  // the taught image z is about -z (TeachConfig)
+  return t;
+}
+
+ProbeGeometry World::localisingProbe() const {
+  ProbeGeometry probe = s_->cfg.probe;
+  probe.sos_m_per_s = waterSpeedOfSoundMPerS(s_->cfg.water.temperature_c);
+  return probe;
+}
 
 Eigen::Isometry3d World::remount() {
   WorldState& s = *s_;

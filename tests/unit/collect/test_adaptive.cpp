@@ -27,7 +27,6 @@ using namespace aecal::collect;
 namespace fs = std::filesystem;
 
 using aecal::test::optionsFor;
-using aecal::test::teachFrom;
 
 namespace {
 
@@ -301,8 +300,8 @@ TEST_CASE("adaptive: a simulated run stops on its rule", "[collect][adaptive][si
     opt.target_source = plan.source;
     const fs::path path = scratch("stop.jsonl");
     JournalWriter journal =
-        JournalWriter::create(path, plan.bootstrap, teachFrom(world), opt.probe, "fast", {});
-    Collector c(world.robot(), world.ae(), world.clock(), plan.bootstrap, teachFrom(world), opt,
+        JournalWriter::create(path, plan.bootstrap, world.teach(), opt.probe, "fast", {});
+    Collector c(world.robot(), world.ae(), world.clock(), plan.bootstrap, world.teach(), opt,
                 journal);
     const CollectReport rep = c.run();
     INFO(rep.message);
@@ -345,8 +344,8 @@ TEST_CASE("adaptive: a run interrupted mid-way resumes from its journal",
     AdaptivePlan plan = makeAdaptivePlan(ao);
     opt.target_source = plan.source;
     JournalWriter journal =
-        JournalWriter::create(path, plan.bootstrap, teachFrom(world), opt.probe, "fast", {});
-    Collector c(world.robot(), world.ae(), world.clock(), plan.bootstrap, teachFrom(world), opt,
+        JournalWriter::create(path, plan.bootstrap, world.teach(), opt.probe, "fast", {});
+    Collector c(world.robot(), world.ae(), world.clock(), plan.bootstrap, world.teach(), opt,
                 journal);
     std::atomic<bool> stop{false};
     // Stop when the second chosen target starts moving: journaled, not yet collected.

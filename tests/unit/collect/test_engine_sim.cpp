@@ -23,7 +23,6 @@ using namespace aecal::collect;
 namespace fs = std::filesystem;
 
 using aecal::test::optionsFor;
-using aecal::test::teachFrom;
 
 namespace {
 
@@ -66,8 +65,8 @@ TEST_CASE("quick protocol on the simulator: sub-millimetre X, mid-plane to 0.1 m
     const fs::path path = scratch("quick_" + strategy + ".jsonl");
     const CollectOptions opt = optionsFor(world, strategy);
     JournalWriter journal =
-        JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, strategy, {});
-    Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+        JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, strategy, {});
+    Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), world.teach(), opt,
                 journal);
     CHECK(c.teachEstimate().z_points_down);
     std::vector<double> y_error;
@@ -136,8 +135,8 @@ TEST_CASE("faults pause the run; resuming keeps every observation exactly once",
     std::size_t before = 0;
     {
       JournalWriter journal =
-          JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
-      Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+          JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
+      Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), world.teach(), opt,
                   journal);
       const CollectReport rep = c.run();
       REQUIRE(rep.status == fc.expected);
@@ -182,9 +181,9 @@ TEST_CASE("an AE that never lights pauses with what to do", "[collect][engine][s
   const fs::path path = scratch("dark.jsonl");
   const CollectOptions opt = optionsFor(world, "paper");
   JournalWriter journal =
-      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "paper", {});
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "paper", {});
   const Eigen::Vector3d start = world.robot().truePose().translation();
-  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), world.teach(), opt,
               journal);
   const CollectReport rep = c.run();
   INFO(rep.message);
@@ -215,8 +214,8 @@ TEST_CASE("a plan outside the workspace is refused before anything is sent",
     opt.safety.box_max_base.z() = world.taught().base_T_tool_O.translation().z() + above_mm;
     const fs::path path = scratch("box.jsonl");
     JournalWriter journal =
-        JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, strategy, {});
-    Collector c(arm, world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt, journal);
+        JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, strategy, {});
+    Collector c(arm, world.ae(), world.clock(), quickProtocol(), world.teach(), opt, journal);
     const CollectReport rep = c.run();
     CHECK(rep.status == Status::MoveRefused);
     CHECK(rep.message.find("workspace box along base z") != std::string::npos);
@@ -242,9 +241,9 @@ TEST_CASE("fast approach: every straight move keeps the true AE in front of the 
     const Protocol protocol = *namedProtocol(protocol_name);
     const fs::path path = scratch("clear.jsonl");
     JournalWriter journal =
-        JournalWriter::create(path, protocol, teachFrom(world), opt.probe, "fast", {});
+        JournalWriter::create(path, protocol, world.teach(), opt.probe, "fast", {});
     const Eigen::Isometry3d start = world.robot().truePose();
-    Collector c(arm, world.ae(), world.clock(), protocol, teachFrom(world), opt, journal);
+    Collector c(arm, world.ae(), world.clock(), protocol, world.teach(), opt, journal);
     REQUIRE(c.run().status == Status::Completed);
     auto angle = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
       return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
@@ -280,8 +279,8 @@ TEST_CASE("Ctrl-C stops the robot and closes the journal", "[collect][engine][si
   const CollectOptions opt = optionsFor(world, "fast");
   const fs::path path = scratch("sigint.jsonl");
   JournalWriter journal =
-      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
-  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt,
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
+  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), world.teach(), opt,
               journal);
   std::atomic<bool> stop{false};
   const CollectReport rep = c.run(&stop, [&](const Progress& p) {

@@ -20,8 +20,6 @@ using namespace aecal;
 using namespace aecal::collect;
 namespace fs = std::filesystem;
 
-using aecal::test::teachFrom;
-
 namespace {
 
 fs::path scratch(const std::string& name) {
@@ -73,12 +71,12 @@ void placeAe(sim::World& w, const Eigen::Vector3d& p) {
 
 ManualOptions optionsFor(const sim::World& w) {
   ManualOptions o;
-  o.probe = aecal::test::probeFor(w);
+  o.probe = w.localisingProbe();
   return o;
 }
 
 JournalWriter manualJournal(const fs::path& path, const sim::World& w, const ManualOptions& o) {
-  return JournalWriter::create(path, Protocol{"manual", "", {}}, teachFrom(w), o.probe, "manual",
+  return JournalWriter::create(path, Protocol{"manual", "", {}}, w.teach(), o.probe, "manual",
                                {{"world", "sim"}});
 }
 

@@ -20,7 +20,6 @@ using namespace aecal::collect;
 namespace fs = std::filesystem;
 
 using aecal::test::optionsFor;
-using aecal::test::teachFrom;
 
 namespace {
 
@@ -79,9 +78,8 @@ TEST_CASE("a target source extends the run after the protocol's own targets",
   CollectOptions opt = optionsFor(world);
   opt.target_source = source;
   const fs::path path = scratch("extend.jsonl");
-  JournalWriter journal =
-      JournalWriter::create(path, fixed, teachFrom(world), opt.probe, "fast", {});
-  Collector c(world.robot(), world.ae(), world.clock(), fixed, teachFrom(world), opt, journal);
+  JournalWriter journal = JournalWriter::create(path, fixed, world.teach(), opt.probe, "fast", {});
+  Collector c(world.robot(), world.ae(), world.clock(), fixed, world.teach(), opt, journal);
   std::size_t last_n = 0;
   const CollectReport rep = c.run(nullptr, [&](const Progress& p) { last_n = p.n; });
   INFO(rep.message);
@@ -121,8 +119,8 @@ TEST_CASE("a resumed run collects a journaled choice before asking the source ag
     auto source = std::make_shared<ScriptedSource>(rest);
     opt.target_source = source;
     JournalWriter journal =
-        JournalWriter::create(path, fixed, teachFrom(world), opt.probe, "fast", {});
-    Collector c(world.robot(), world.ae(), world.clock(), fixed, teachFrom(world), opt, journal);
+        JournalWriter::create(path, fixed, world.teach(), opt.probe, "fast", {});
+    Collector c(world.robot(), world.ae(), world.clock(), fixed, world.teach(), opt, journal);
     std::atomic<bool> stop{false};
     const CollectReport rep = c.run(&stop, [&](const Progress& p) {
       if (p.k == 6 && p.phase == Phase::Moving) stop = true;

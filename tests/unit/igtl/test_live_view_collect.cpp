@@ -30,7 +30,6 @@ namespace fs = std::filesystem;
 using SteadyClock = std::chrono::steady_clock;
 
 using aecal::test::optionsFor;
-using aecal::test::teachFrom;
 
 namespace {
 
@@ -68,9 +67,9 @@ Run runCollection(const std::string& name, Wrap robot_for, OnProgress on_progres
   fs::remove(path);
   const CollectOptions opt = optionsFor(world);
   JournalWriter journal =
-      JournalWriter::create(path, quickProtocol(), teachFrom(world), opt.probe, "fast", {});
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
   Robot& robot = robot_for(world.robot());
-  Collector c(robot, world.ae(), world.clock(), quickProtocol(), teachFrom(world), opt, journal);
+  Collector c(robot, world.ae(), world.clock(), quickProtocol(), world.teach(), opt, journal);
   Run run;
   run.report = c.run(nullptr, [&](const Progress& p) { on_progress(c, p); });
   run.observations = c.observations();

@@ -181,6 +181,36 @@ TEST_CASE("taught poses look like a user's", "[sim][robot][teach]") {
   CHECK(world.truthAt(taught.base_T_tool_O).tc_expected < 1.0);
 }
 
+TEST_CASE("the teach and the localising probe are the simulated user's", "[sim][robot][teach]") {
+  SimConfig c;
+  c.water.temperature_c = 25.0;
+  c.water.sos_override_m_per_s = 1500.0;  // the truth differs from what a thermometer implies
+  c.probe.element_count = 192;
+  c.probe.aperture_mm = 50.0;
+  World world(c);
+  const TaughtPoses& taught = world.taught();
+  const Teach t = world.teach();
+  CHECK(t.base_T_tool_O.matrix() == taught.base_T_tool_O.matrix());
+  CHECK(t.base_t_Px == taught.base_T_tool_Px.translation());
+  CHECK(t.base_t_Py == taught.base_T_tool_Py.translation());
+  CHECK(t.tool_t_image_offset == taught.tool_t_image_offset);
+  // The image looks down into the tank (its z within 5 sigma of the 2 deg per axis orientation
+  // error of -z, as above): up out of the tank is +z.
+  CHECK(t.base_up == Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d z_image = (taught.base_T_tool_O * world.trueToolTImage()).linear().col(2);
+  CHECK(z_image.dot(t.base_up) < -std::cos(deg(5 * std::sqrt(3.0) * 2.0)));
+
+  // The geometry is the world's; the speed of sound is Marczak's at 25 C (1496.7 m/s), not the
+  // override (the user cannot know it) nor the scanner's 1540.
+  const ProbeGeometry p = world.localisingProbe();
+  CHECK(p.element_count == 192);
+  CHECK(p.aperture_mm == 50.0);
+  CHECK(p.sampling_rate_hz == c.probe.sampling_rate_hz);
+  CHECK(p.depth_mm == c.probe.depth_mm);
+  CHECK(p.sos_m_per_s == Approx(1496.7).margin(0.1));
+  CHECK(world.sosTrueMPerS() == 1500.0);
+}
+
 TEST_CASE("remount perturbs X_true by a small rigid change", "[sim][robot][remount]") {
   World world;
   Eigen::Isometry3d X = world.trueToolTImage();

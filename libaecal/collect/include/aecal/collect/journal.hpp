@@ -27,20 +27,15 @@
 
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/protocol.hpp"
+#include "aecal/core/teach.hpp"
 
 namespace aecal::collect {
 
 inline constexpr int kJournalVersion = 1;
 
-/// What the user taught (paper, "Robot motion's definition"): tooltip poses in the base [mm].
-struct Teach {
-  Eigen::Isometry3d base_T_tool_O = Eigen::Isometry3d::Identity();  ///< origin O
-  Eigen::Vector3d base_t_Px = Eigen::Vector3d::Zero();              ///< tooltip position at Px [mm]
-  Eigen::Vector3d base_t_Py = Eigen::Vector3d::Zero();              ///< tooltip position at Py [mm]
-  /// Measured image origin (probe face centre) in the tool frame [mm].
-  Eigen::Vector3d tool_t_image_offset = Eigen::Vector3d::Zero();
-  Eigen::Vector3d base_up = Eigen::Vector3d::UnitZ();  ///< "up" out of the tank, base frame
-};
+/// What the user taught (core/teach.hpp); the journal header keeps it so a resumed run plans
+/// from the same poses.
+using Teach = aecal::Teach;
 
 /// What a mid-plane search cost (also kept per observation in the journal).
 struct SearchCost {

@@ -16,25 +16,15 @@
 #include <string>
 #include <string_view>
 
-#include <Eigen/Geometry>
+#include "aecal/core/teach.hpp"
 
 namespace aecal::io {
 
 inline constexpr int kTeachFormatVersion = 1;
 
-/// Content of a teach file. Frames: base = robot base, tool = the TCP, image = the US image
-/// (origin at the probe face centre, x lateral, y elevational, z axial).
-struct TeachFile {
-  /// O: tooltip pose with the AE in front of the probe (a few mm ahead along image +y) [mm].
-  Eigen::Isometry3d base_T_tool_O = Eigen::Isometry3d::Identity();
-  /// Tooltip position after moving from O along the image's lateral axis x [mm].
-  Eigen::Vector3d base_t_Px = Eigen::Vector3d::Zero();
-  /// Tooltip position after moving from O along the image's elevational axis y [mm].
-  Eigen::Vector3d base_t_Py = Eigen::Vector3d::Zero();
-  /// Measured image origin (probe face centre) in the tool frame [mm] (ruler / CAD).
-  Eigen::Vector3d tool_t_image_offset = Eigen::Vector3d::Zero();
-  /// "Up" out of the tank in the base frame (unit vector; normalised on reading).
-  Eigen::Vector3d base_up = Eigen::Vector3d::UnitZ();
+/// Content of a teach file: what the user taught (core/teach.hpp; base_up normalised on
+/// reading) and where and when.
+struct TeachFile : Teach {
   /// Where it was taught ("UR at 192.168.1.10"); informational, may be empty.
   std::string robot;
   /// When it was taught, ISO 8601 UTC; informational, may be empty.

@@ -26,6 +26,7 @@
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/devices.hpp"
 #include "aecal/core/probe.hpp"
+#include "aecal/core/teach.hpp"
 #include "aecal/sim/config.hpp"
 #include "aecal/sim/faults.hpp"
 
@@ -206,6 +207,16 @@ class World {
 
   /// The user's taught poses and measured offset (drawn once at construction).
   const TaughtPoses& taught() const;
+  /// What the simulated user teaches, as the collection engine and the teach file take it:
+  /// O, the tooltip positions at Px and Py, the measured offset; base_up +z (the arm looks
+  /// down into the tank).
+  Teach teach() const;
+  /// The probe as a user localises with it (Eq. 1-2): config().probe with the speed of sound
+  /// of the water's temperature, waterSpeedOfSoundMPerS(water.temperature_c) (Marczak 1997),
+  /// read off a thermometer, as `aecal collect --sim` does. The scanner's 1540 m/s would scale
+  /// z by 1540 / 1482 (4 %, 0.8 mm at 20 mm depth) and bias X by as much. It differs from the
+  /// true speed of sound only when water.sos_override_m_per_s is set.
+  ProbeGeometry localisingProbe() const;
 
   /// Probe remount (paper Exp. I): X_true <- X_true * delta, delta a rigid change of
   /// |t| uniform in [remount_min_mm, remount_max_mm] and remount_deg about a random axis.
