@@ -5,3 +5,10 @@ if(TARGET aecal::ceres)
   target_include_directories(bench_solvers PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(bench_solvers PRIVATE aecal::ceres benchmark::benchmark aecal_warnings)
 endif()
+# lm_iterations: the refinement's iteration counts over many data sets and noise models (a
+# distribution, not a timing). docs/benchmarks.md ("LM iterations").
+if(TARGET aecal::ceres)
+  add_executable(lm_iterations lm_iterations.cpp)
+  target_include_directories(lm_iterations PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  target_link_libraries(lm_iterations PRIVATE aecal::ceres aecal_warnings)
+endif()

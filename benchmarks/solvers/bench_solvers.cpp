@@ -101,12 +101,14 @@ void BM_GradientDescentToAutoCost(benchmark::State& state) {
   state.counters["target_cost"] = target;
 }
 
-/// Ceres alone from the closed form, with covariance.
-void BM_Ceres(benchmark::State& state) {
+/// The refinement stage alone (`--solver ceres`) from the closed form, with covariance, with
+/// the default dense engine (`BM_Refine`) and with the Ceres engine (`BM_CeresEngine`).
+void refineStage(benchmark::State& state, aecal::RefineEngine engine) {
   const int n = static_cast<int>(state.range(0));
   const aecal::Dataset& d = data(n);
   aecal::PipelineOptions o;
   o.solver = aecal::SolverKind::Ceres;
+  o.refine.engine = engine;
   aecal::CalibrationResult r;
   for (auto _ : state) {
     r = aecal::calibrate(d, o);
@@ -114,6 +116,8 @@ void BM_Ceres(benchmark::State& state) {
   }
   counters(state, n, r);
 }
+void BM_Refine(benchmark::State& state) { refineStage(state, aecal::RefineEngine::Dense); }
+void BM_CeresEngine(benchmark::State& state) { refineStage(state, aecal::RefineEngine::Ceres); }
 
 /// The default pipeline: closed form -> (RANSAC if suspected) -> Ceres + covariance.
 void BM_Auto(benchmark::State& state) {
@@ -128,7 +132,7 @@ void BM_Auto(benchmark::State& state) {
   state.counters["rejected"] = static_cast<double>(r.rejected.size());
 }
 
-/// 1 000-resample bootstrap of the auto solution (warm-started Ceres, no covariance).
+/// 1 000-resample bootstrap of the auto solution (warm-started refinements, no covariance).
 void BM_Bootstrap1000(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const aecal::Dataset& d = data(n);
@@ -154,7 +158,8 @@ void sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_ClosedForm)->Apply(sizes);
 BENCHMARK(BM_GradientDescentFromIdentity)->Apply(sizes);
 BENCHMARK(BM_GradientDescentToAutoCost)->Arg(14)->Arg(50)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Ceres)->Apply(sizes);
+BENCHMARK(BM_Refine)->Apply(sizes);
+BENCHMARK(BM_CeresEngine)->Apply(sizes);
 BENCHMARK(BM_Auto)->Apply(sizes);
 BENCHMARK(BM_Bootstrap1000)->Arg(50)->Unit(benchmark::kMillisecond);
 

@@ -3,18 +3,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include <Eigen/Cholesky>
 
+#include "aecal/core/observability.hpp"
 #include "aecal/core/se3.hpp"
 #include "aecal/core/uncertainty.hpp"
 
 namespace aecal::refine_detail {
 namespace {
+
+using solver_detail::formatNumber;
 
 using Jacobian = Eigen::Matrix<double, 3, 11>;
 
@@ -83,8 +85,10 @@ class Evaluator {
           o.base_sigma_mm > 0 ? o.base_sigma_mm : std::sqrt(o.sigma.vector().squaredNorm() / 3.0);
       w_.setConstant(1.0 / base_sigma);
     }
+    structured_ = frame_ == ResidualFrame::Image && loss_ == RobustLoss::None && !with_scale_;
     rows_.reserve(observations.size());
     for (const Observation& ob : observations) {
+      sum_R_ += ob.base_T_tool.linear().transpose();
       const Eigen::Matrix3d R_B = ob.base_T_tool.linear();
       const Eigen::Vector3d t_B = ob.base_T_tool.translation();
       if (frame_ == ResidualFrame::Image) {
@@ -98,6 +102,13 @@ class Evaluator {
   /// Cost 1/2 sum rho(|e_i|^2) at x; with H and g, also J^T J and J^T e of the loss-corrected
   /// residuals (Ceres' corrector, Triggs et al. 1999), in the tangent of dense_lm.hpp.
   double evaluate(const State& x, Matrix11* H, Vector11* g) const {
+    if (H && structured_) return evaluateStructured(x, *H, *g);
+    return evaluateGeneric(x, H, g);
+  }
+
+  /// evaluate() by the per-observation Jacobian, whatever the options (the reference the
+  /// structured path is tested against).
+  double evaluateGeneric(const State& x, Matrix11* H, Vector11* g) const {
     double cost = 0;
     if (H) H->setZero();
     if (g) g->setZero();
@@ -159,6 +170,78 @@ class Evaluator {
 
   std::size_t size() const { return rows_.size(); }
 
+  /// True when evaluate() takes the structured path (image frame, no loss, no scale).
+  bool structured() const { return structured_; }
+
+  /// evaluate() for the default problem (image frame, no robust loss, no scale), using the
+  /// Jacobian's structure instead of forming it: with W = diag(w), A_i = R^T tool_R_base_i and
+  /// y_i = X^-1 B_i^-1 P, J_i = W [-I | hat(y_i) | A_i], so
+  ///   H_rho,rho = n W^2                  H_rho,om = -W^2 hat(sum y_i)
+  ///   H_rho,P   = -W^2 R^T sum tool_R_base_i (the sum is fixed: precomputed)
+  ///   H_om,om   = sum hat(y)^T W^2 hat(y), from the second moments sum y y^T
+  ///   H_om,P    = sum hat(y_i)^T W^2 A_i   H_P,P = sum A_i^T W^2 A_i
+  ///   g_rho = -W sum e_i   g_om = sum hat(y_i)^T W e_i = sum (W e_i) x y_i   g_P = sum A_i^T W e_i
+  /// About a third of the generic path's arithmetic; equal to it to rounding (test_refine_engines).
+  double evaluateStructured(const State& x, Matrix11& H, Vector11& g) const {
+    const Eigen::Matrix3d Rt = x.R.transpose();
+    const Eigen::Vector3d Rtt = Rt * x.t;
+    const Eigen::Array3d w = w_.array(), d = w * w;
+    double cost = 0;
+    Eigen::Vector3d sum_y = Eigen::Vector3d::Zero(), sum_e = Eigen::Vector3d::Zero();
+    Eigen::Vector3d g_om = Eigen::Vector3d::Zero(), g_P = Eigen::Vector3d::Zero();
+    double S00 = 0, S01 = 0, S02 = 0, S11 = 0, S12 = 0, S22 = 0;
+    Eigen::Matrix3d H_omP = Eigen::Matrix3d::Zero(), H_PP = Eigen::Matrix3d::Zero();
+    for (const Row& r : rows_) {
+      Eigen::Matrix3d A;
+      A.noalias() = Rt.lazyProduct(r.R);
+      const Eigen::Vector3d y = A * x.P + Rt * r.t - Rtt;
+      const Eigen::Vector3d q(x.s.x() * r.p.x(), r.p.y(), x.s.y() * r.p.z());  // s held fixed
+      const Eigen::Vector3d e = (y - q).cwiseProduct(w_);
+      cost += 0.5 * e.squaredNorm();
+      sum_y += y;
+      sum_e += e;
+      S00 += y.x() * y.x();
+      S01 += y.x() * y.y();
+      S02 += y.x() * y.z();
+      S11 += y.y() * y.y();
+      S12 += y.y() * y.z();
+      S22 += y.z() * y.z();
+      const Eigen::Vector3d we = e.cwiseProduct(w_);
+      g_om += we.cross(y);
+      g_P.noalias() += A.transpose() * we;
+      const Eigen::Matrix3d DA = d.matrix().asDiagonal() * A;
+      // hat(y)^T DA: row j of hat(y)^T is column j of hat(y) = (0, y2, -y1), (-y2, 0, y0),
+      // (y1, -y0, 0).
+      H_omP.row(0) += y.z() * DA.row(1) - y.y() * DA.row(2);
+      H_omP.row(1) += y.x() * DA.row(2) - y.z() * DA.row(0);
+      H_omP.row(2) += y.y() * DA.row(0) - y.x() * DA.row(1);
+      H_PP.noalias() += A.transpose().lazyProduct(DA);
+    }
+    const double n = static_cast<double>(rows_.size());
+    H.setZero();
+    H.block<3, 3>(0, 0).diagonal() = n * d.matrix();
+    H.block<3, 3>(0, 3) = -(d.matrix().asDiagonal() * hat(sum_y));
+    H.block<3, 3>(0, 6) = -(d.matrix().asDiagonal() * (Rt * sum_R_));
+    Eigen::Matrix3d H_omom;
+    H_omom(0, 0) = d[1] * S22 + d[2] * S11;
+    H_omom(1, 1) = d[0] * S22 + d[2] * S00;
+    H_omom(2, 2) = d[0] * S11 + d[1] * S00;
+    H_omom(0, 1) = H_omom(1, 0) = -d[2] * S01;
+    H_omom(0, 2) = H_omom(2, 0) = -d[1] * S02;
+    H_omom(1, 2) = H_omom(2, 1) = -d[0] * S12;
+    H.block<3, 3>(3, 3) = H_omom;
+    H.block<3, 3>(3, 6) = H_omP;
+    H.block<3, 3>(6, 6) = H_PP;
+    H.block<3, 3>(3, 0) = H.block<3, 3>(0, 3).transpose();
+    H.block<3, 3>(6, 0) = H.block<3, 3>(0, 6).transpose();
+    H.block<3, 3>(6, 3) = H_omP.transpose();
+    g.setZero();
+    g.head<3>() = -sum_e.cwiseProduct(w_);
+    g.segment<3>(3) = g_om;
+    g.segment<3>(6) = g_P;
+    return cost;
+  }
+
  private:
   /// Scales e and J so that the Gauss-Newton model of 1/2 rho(|e|^2) is 1/2 |e'|^2
   /// (ceres/internal/corrector.cc): J' = sqrt(rho') (I - alpha e e^T / |e|^2) J,
@@ -182,6 +265,8 @@ class Evaluator {
   double loss_scale_;
   bool with_scale_;
   Eigen::Vector3d w_;
+  bool structured_ = false;
+  Eigen::Matrix3d sum_R_ = Eigen::Matrix3d::Zero();  // sum of tool_R_base (image frame)
   std::vector<Row> rows_;
 };
 
@@ -201,17 +286,22 @@ void pinScale(Matrix11& H, Vector11& g) {
   g.tail<2>().setZero();
 }
 
-std::string formatNumber(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
-
 }  // namespace
 
 double denseCost(const std::vector<Observation>& observations, const CalibrationResult& at,
                  const RefineOptions& options) {
   return Evaluator(observations, options).evaluate(stateOf(at), nullptr, nullptr);
+}
+
+NormalEquations denseNormalEquations(const std::vector<Observation>& observations,
+                                     const CalibrationResult& at, const RefineOptions& options,
+                                     bool generic) {
+  const Evaluator ev(observations, options);
+  NormalEquations ne;
+  ne.structured = ev.structured() && !generic;
+  ne.cost = ne.structured ? ev.evaluate(stateOf(at), &ne.H, &ne.g)
+                          : ev.evaluateGeneric(stateOf(at), &ne.H, &ne.g);
+  return ne;
 }
 
 DenseRun denseLm(const std::vector<Observation>& observations, const CalibrationResult& start,
@@ -221,6 +311,9 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
   // same path: Jacobi column scaling c_j = 1 / (1 + |J_j|); step (H~ + D / radius) z = -g~
   // with D = diag(H~) clamped to [1e-6, 1e32]; accept when the actual / predicted decrease
   // > 1e-3, then radius /= max(1/3, 1 - (2 ratio - 1)^3); on rejection radius /= mu, mu *= 2.
+  // Two additions, both about the end of a run (see polishAndConverge and the model's test):
+  // it stops when the model promises less than the function tolerance, and every stop but
+  // the gradient's ends with one undamped Gauss-Newton step.
   constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
   constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32, kMinRelativeDecrease = 1e-3;
   const bool with_scale = options.estimate_scale;
@@ -248,53 +341,91 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
     run.termination = "converged";
     run.reason = std::move(why);
   };
+  Matrix11 H_new;
+  Vector11 g_new;
+  // The step of the trust-region subproblem with radius r (r = infinity: the undamped
+  // Gauss-Newton step).
+  auto step = [&](double r) {
+    Vector11 c = Vector11::Ones();
+    c.head(k) = (Vector11::Ones() + H.diagonal().cwiseSqrt()).head(k).cwiseInverse();
+    Matrix11 A = c.asDiagonal() * H * c.asDiagonal();
+    const Vector11 gs = c.cwiseProduct(g);
+    if (std::isfinite(r)) {
+      for (int j = 0; j < k; ++j) A(j, j) += std::clamp(A(j, j), kMinDiagonal, kMaxDiagonal) / r;
+    }
+    for (int j = k; j < 11; ++j) A(j, j) = 1.0;  // pinned scale: z_j = 0
+    return Vector11(c.cwiseProduct(A.ldlt().solve(-gs)));
+  };
+  auto take = [&](const State& x_new, double cost_new) {
+    x = x_new;
+    cost = cost_new;
+    H = H_new;
+    g = g_new;
+    if (!with_scale) pinScale(H, g);
+  };
+  // Every test below but the gradient's decides from the cost, whose rounding noise is
+  // ~1e-13 relative here (residuals of ~0.1 mm from poses of ~500 mm, whitened by 0.05 mm):
+  // above the function tolerance, so a run stops where the cost can no longer tell a step
+  // from noise, measured up to ~2e-6 sigma from the optimum. One undamped Gauss-Newton step
+  // from there lands on the optimum to the gradient's precision; its actual cost change is
+  // rounding of either sign, so it is taken unless the cost rises by more than 1e-10
+  // relative (far above rounding, far below any change a bad step would make).
+  auto polishAndConverge = [&](const std::string& why) {
+    const Vector11 d = step(std::numeric_limits<double>::infinity());
+    bool taken = false;
+    if (d.allFinite()) {
+      const State x_new = x.plus(d, with_scale);
+      const double cost_new = ev.evaluate(x_new, &H_new, &g_new);
+      taken = std::isfinite(cost_new) && cost_new <= cost * (1.0 + 1e-10);
+      if (taken) take(x_new, cost_new);
+    }
+    converge(why + (taken ? ", then one Gauss-Newton step"
+                          : "; the final Gauss-Newton step was not taken (the cost rose)"));
+    run.cost_history.push_back(cost);
+  };
   if (gradientSmall(g)) {
     converge("gradient tolerance reached at the start");
   } else {
-    Matrix11 H_new;
-    Vector11 g_new;
     while (run.iterations < options.max_iterations) {
       ++run.iterations;
-      Vector11 c = Vector11::Ones();
-      c.head(k) = (Vector11::Ones() + H.diagonal().cwiseSqrt()).head(k).cwiseInverse();
-      Matrix11 A = c.asDiagonal() * H * c.asDiagonal();
-      const Vector11 gs = c.cwiseProduct(g);
-      for (int j = 0; j < k; ++j) {
-        A(j, j) += std::clamp(A(j, j), kMinDiagonal, kMaxDiagonal) / radius;
-      }
-      for (int j = k; j < 11; ++j) A(j, j) = 1.0;  // pinned scale: z_j = 0
-      const Vector11 z = A.ldlt().solve(-gs);
-      const Vector11 d = c.cwiseProduct(z);
+      const Vector11 d = step(radius);
       bool accepted = false;
       if (d.allFinite()) {
         if (d.norm() <=
             options.parameter_tolerance * (x.norm(with_scale) + options.parameter_tolerance)) {
-          converge("parameter tolerance reached: relative step " +
-                   formatNumber(d.norm() / x.norm(with_scale)) +
-                   " <= " + formatNumber(options.parameter_tolerance));
-          run.cost_history.push_back(cost);
+          polishAndConverge("parameter tolerance reached: relative step " +
+                            formatNumber(d.norm() / x.norm(with_scale)) +
+                            " <= " + formatNumber(options.parameter_tolerance));
           break;
         }
         const double predicted = -(g.dot(d) + 0.5 * d.dot(H * d));
+        // The model's function-tolerance test (not in Ceres, which compares the actual
+        // change): once the quadratic model promises less than function_tolerance * cost,
+        // the actual change of the step would be the cost's rounding noise, larger than the
+        // tolerance, so the step would be rejected as an "increase" and the radius shrunk
+        // until the parameter tolerance ended the run: on 50 observations that was 7 of 12
+        // iterations, all at the optimum's cost to 17 digits.
+        if (!(predicted > options.function_tolerance * cost)) {
+          polishAndConverge("function tolerance reached: the model predicts a relative cost "
+                            "decrease " +
+                            formatNumber(cost > 0 ? predicted / cost : 0.0) + " <= " +
+                            formatNumber(options.function_tolerance));
+          break;
+        }
         const State x_new = x.plus(d, with_scale);
         const double cost_new = ev.evaluate(x_new, &H_new, &g_new);
         const double ratio = (cost - cost_new) / predicted;
         // As Ceres: a candidate that changes the cost (either way) by no more than
-        // function_tolerance * cost ends the run at the current point.
+        // function_tolerance * cost ends the run.
         if (std::abs(cost - cost_new) <= options.function_tolerance * cost) {
-          converge("function tolerance reached: relative cost change " +
-                   formatNumber(std::abs(cost - cost_new) / cost) +
-                   " <= " + formatNumber(options.function_tolerance));
-          run.cost_history.push_back(cost);
+          polishAndConverge("function tolerance reached: relative cost change " +
+                            formatNumber(std::abs(cost - cost_new) / cost) + " <= " +
+                            formatNumber(options.function_tolerance));
           break;
         }
-        if (std::isfinite(cost_new) && predicted > 0 && ratio > kMinRelativeDecrease) {
+        if (std::isfinite(cost_new) && ratio > kMinRelativeDecrease) {
           accepted = true;
-          x = x_new;
-          cost = cost_new;
-          H = H_new;
-          g = g_new;
-          if (!with_scale) pinScale(H, g);
+          take(x_new, cost_new);
           radius = std::min(kMaxRadius,
                             radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
           mu = 2.0;

@@ -48,4 +48,17 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
 double denseCost(const std::vector<Observation>& observations, const CalibrationResult& at,
                  const RefineOptions& options);
 
+/// J^T J, J^T e and the cost at `at` as denseLm() forms them (scale rows not pinned): by the
+/// structured path when it applies (image frame, no robust loss, no scale) unless `generic`,
+/// else from each observation's Jacobian. For the test that the two paths agree.
+struct NormalEquations {
+  Matrix11 H = Matrix11::Zero();
+  Vector11 g = Vector11::Zero();
+  double cost = 0;
+  bool structured = false;  ///< the structured path ran
+};
+NormalEquations denseNormalEquations(const std::vector<Observation>& observations,
+                                     const CalibrationResult& at, const RefineOptions& options,
+                                     bool generic);
+
 }  // namespace aecal::refine_detail

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -42,12 +41,6 @@ std::vector<Observation> subset(const std::vector<Observation>& obs,
   out.reserve(idx.size());
   for (std::size_t i : idx) out.push_back(obs[i]);
   return out;
-}
-
-std::string fmt3(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
 }
 
 /// The result for data that cannot determine X: the verdict, no matrix.
@@ -128,7 +121,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
       route += " (from the given guess, lower cost than from the closed form)";
     } else {
       route += " (from the closed form; the given guess reached cost " +
-               fmt3(alt.summary.final_cost) + ")";
+               solver_detail::formatNumber(alt.summary.final_cost) + ")";
     }
   }
 
@@ -151,7 +144,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   for (const SolverSummary& st : stages) s.iterations += st.iterations;
   s.message = route + ". " + ceres_summary.message;
   if (k > 1.0) {
-    s.message += "; residuals suggest the noise is " + fmt3(k) +
+    s.message += "; residuals suggest the noise is " + solver_detail::formatNumber(k) +
                  "x the stated sigmas (outlier threshold scaled to match)";
   }
   return out;

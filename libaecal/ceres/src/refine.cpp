@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/observability.hpp"
 #include "dense_lm.hpp"
 
 namespace aecal {
@@ -174,11 +174,13 @@ struct EngineRun {
 /// as ceres::Covariance with DENSE_SVD and null_space_rank 0, which rejects a Jacobian whose
 /// singular values sigma_min / sigma_max < sqrt(min_reciprocal_condition_number = 1e-14), i.e.
 /// eigenvalues of J^T J with lambda_min / lambda_max < 1e-14.
-std::optional<Eigen::MatrixXd> invertInformation(const Eigen::MatrixXd& H) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+/// Fixed-size (K = 9 or 11): a dynamic-size eigensolver cost ~3x as much on these sizes.
+template <int K>
+std::optional<Eigen::MatrixXd> invertInformation(const Eigen::Matrix<double, K, K>& H) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, K, K>> es(H);
   if (es.info() != Eigen::Success) return std::nullopt;
-  const Eigen::VectorXd l = es.eigenvalues();  // ascending
-  if (!(l(l.size() - 1) > 0) || !(l(0) > 1e-14 * l(l.size() - 1))) return std::nullopt;
+  const Eigen::Matrix<double, K, 1> l = es.eigenvalues();  // ascending
+  if (!(l(K - 1) > 0) || !(l(0) > 1e-14 * l(K - 1))) return std::nullopt;
   return Eigen::MatrixXd(es.eigenvectors() * l.cwiseInverse().asDiagonal() *
                          es.eigenvectors().transpose());
 }
@@ -188,7 +190,8 @@ EngineRun runDense(const std::vector<Observation>& observations, const Calibrati
   EngineRun er;
   er.run = refine_detail::denseLm(observations, initial, options);
   if (options.compute_covariance && er.run.converged) {
-    er.covariance = invertInformation(er.run.information.topLeftCorner(k, k));
+    er.covariance = k == 9 ? invertInformation<9>(er.run.information.topLeftCorner<9, 9>())
+                           : invertInformation<11>(er.run.information);
   }
   return er;
 }
@@ -345,15 +348,12 @@ CalibrationResult refine(const std::vector<Observation>& observations,
       out.covariance_X = C_xi.block<6, 6>(0, 0);
       out.covariance_P = C_xi.block<3, 3>(6, 6);
       out.corner_sigma_mm = cornerSigmaMm(out.tool_T_image, *out.covariance_X, options.probe);
-      char buf[160];
-      std::snprintf(buf, sizeof buf,
-                    "; reduced chi-square %.3g (%d dof), covariance scaled by %.3g", reduced_chi2,
-                    dof, factor);
-      sum.message += buf;
+      using solver_detail::formatNumber;
+      sum.message += "; reduced chi-square " + formatNumber(reduced_chi2) + " (" +
+                     std::to_string(dof) + " dof), covariance scaled by " + formatNumber(factor);
       if (options.estimate_scale) {
-        std::snprintf(buf, sizeof buf, "; scale sigma (%.3g, %.3g)", std::sqrt(C_xi(9, 9)),
-                      std::sqrt(C_xi(10, 10)));
-        sum.message += buf;
+        sum.message += "; scale sigma (" + formatNumber(std::sqrt(C_xi(9, 9))) + ", " +
+                       formatNumber(std::sqrt(C_xi(10, 10))) + ")";
       }
     } else {
       sum.message +=

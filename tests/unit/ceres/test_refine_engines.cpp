@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/ceres/refine.hpp"
+#include "dense_lm.hpp"  // libaecal/ceres/src: the engine's private interface
 #include "aecal_test/synthetic.hpp"
 #include "helpers.hpp"
 
@@ -73,14 +74,15 @@ TEST_CASE("dense and Ceres engines reach the same optimum, cost and covariance",
         // messages print it after): 1e-6 is <= 1e-3 of it. The two engines differ by 3e-9.
         if (with_scale) CHECK((a.scale - b.scale).norm() < 1e-6);
         // Cost history: initial cost first, one entry per iteration, never increasing (LM only
-        // accepts decreasing steps; a rejected step repeats the current cost).
-        REQUIRE(a.summary.cost_history.size() ==
-                static_cast<std::size_t>(a.summary.iterations) + 1);
-        CHECK(a.summary.cost_history.front() == a.summary.initial_cost);
-        CHECK(a.summary.cost_history.back() == a.summary.final_cost);
-        for (std::size_t k = 1; k < a.summary.cost_history.size(); ++k) {
-          CHECK(a.summary.cost_history[k] <= a.summary.cost_history[k - 1]);
-        }
+        // accepts decreasing steps; a rejected step repeats the current cost), except that
+        // the final Gauss-Newton step is taken when the cost rises by rounding, at most 1e-10
+        // relative (the engine's bound, dense_lm.cpp).
+        const std::vector<double>& h = a.summary.cost_history;
+        REQUIRE(h.size() == static_cast<std::size_t>(a.summary.iterations) + 1);
+        CHECK(h.front() == a.summary.initial_cost);
+        CHECK(h.back() == a.summary.final_cost);
+        for (std::size_t k = 1; k + 1 < h.size(); ++k) CHECK(h[k] <= h[k - 1]);
+        CHECK(h.back() <= h[h.size() - 2] * (1.0 + 1e-10));
         ++combinations;
       }
     }
@@ -123,5 +125,52 @@ TEST_CASE("both engines refuse a covariance when the data cannot determine X",
     CHECK_FALSE(r.covariance_X.has_value());
     CHECK_FALSE(r.corner_sigma_mm.has_value());
     CHECK(r.summary.message.find("rank deficient") != std::string::npos);
+  }
+}
+
+TEST_CASE("the dense engine's structured normal equations equal the per-observation ones",
+          "[refine][engine]") {
+  // The default problem (image frame, no loss, no scale) forms J^T J and J^T e from sums
+  // (sum y, sum y y^T, sum of the rotations) instead of each observation's 3 x 11 Jacobian.
+  // Both add the same products in a different order: they differ by rounding, ~n eps times
+  // the largest term (n = 40, terms <= |H|), so 1e-11 of the norm is a bound with margin;
+  // a wrong sign or block is O(1) of it. Checked away from the optimum (g != 0), with a
+  // non-unit scale held fixed, at several random points.
+  SyntheticOptions so;
+  so.count = 40;
+  so.seed = 121;
+  const Dataset d = makeSynthetic(so);
+  std::mt19937_64 rng(122);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 5; ++trial) {
+    CalibrationResult at;
+    at.tool_T_image = d.truth->tool_T_image * aecal::test::randomPerturbation(rng, 0.3, 20.0);
+    at.P_base = d.truth->P_base + 5.0 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    at.scale = Eigen::Vector2d(1.0 + 0.05 * u(rng), 1.0 + 0.05 * u(rng));
+    RefineOptions o;
+    o.sigma = NoiseSigmas{0.1 + 0.1 * trial, 0.3, 0.05};
+    const auto fast = refine_detail::denseNormalEquations(d.observations, at, o, false);
+    const auto ref = refine_detail::denseNormalEquations(d.observations, at, o, true);
+    REQUIRE(fast.structured);
+    REQUIRE_FALSE(ref.structured);
+    CHECK((fast.H - ref.H).norm() <= 1e-11 * ref.H.norm());
+    // g's terms J_i^T e_i are large and of one sign this far from the optimum, so |g| is their
+    // scale; sqrt|H| (~ |J_i|) covers a block whose terms cancel.
+    CHECK((fast.g - ref.g).norm() <= 1e-11 * (ref.g.norm() + std::sqrt(ref.H.norm())));
+    CHECK(fast.cost == Approx(ref.cost).epsilon(1e-12));
+    CHECK(ref.g.norm() > 1.0);  // away from the optimum: the gradient blocks are exercised
+  }
+  // Everything else takes the per-observation path.
+  RefineOptions huber;
+  huber.loss = RobustLoss::Huber;
+  RefineOptions base;
+  base.frame = ResidualFrame::Base;
+  RefineOptions scale;
+  scale.estimate_scale = true;
+  CalibrationResult at;
+  at.tool_T_image = d.truth->tool_T_image;
+  at.P_base = d.truth->P_base;
+  for (const RefineOptions& o : {huber, base, scale}) {
+    CHECK_FALSE(refine_detail::denseNormalEquations(d.observations, at, o, false).structured);
   }
 }

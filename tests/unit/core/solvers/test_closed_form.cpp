@@ -230,3 +230,36 @@ TEST_CASE("closed form rejects a non-finite observation, naming it", "[closed_fo
   CHECK_THROWS_AS(aecal::solveClosedForm(d.observations), aecal::InvalidArgument);
   CHECK_THROWS_WITH(aecal::solveClosedForm(d.observations), Catch::Contains("observation 7"));
 }
+
+TEST_CASE("closed form: the structured design equals the sum of the per-observation products",
+          "[closed_form]") {
+  // accumulateDesign() sums the blocks' structure (x^2 G, xz G, ..., G = R^T R) instead of
+  // A_i^T A_i. Both add the same products in another order: they differ by rounding, ~n eps
+  // times the largest term (n = 60, terms <= |N|), so 1e-12 of the norm bounds it with margin,
+  // and a wrong block or sign is O(1) of it. The rotations are perturbed off SO(3) by 1e-4
+  // (a pose file with rounded matrices), so taking G = I would fail by ~1e-4.
+  aecal::test::SyntheticOptions so;
+  so.count = 60;
+  so.seed = 404;
+  aecal::Dataset d = aecal::test::makeSynthetic(so);
+  std::mt19937_64 rng(405);
+  std::uniform_real_distribution<double> u(-1e-4, 1e-4);
+  for (Observation& o : d.observations) {
+    for (int k = 0; k < 9; ++k) o.base_T_tool.matrix()(k % 3, k / 3) += u(rng);
+  }
+  Eigen::Matrix<double, 12, 12> N = Eigen::Matrix<double, 12, 12>::Zero();
+  Eigen::Matrix<double, 12, 1> rhs = Eigen::Matrix<double, 12, 1>::Zero();
+  Eigen::Matrix<double, 3, 12> A;
+  Eigen::Vector3d b;
+  for (const Observation& o : d.observations) {
+    aecal::solver_detail::designBlock(o, A, b);
+    N += A.transpose() * A;
+    rhs += A.transpose() * b;
+  }
+  const aecal::solver_detail::ClosedFormDesign design =
+      aecal::solver_detail::accumulateDesign(d.observations);
+  CHECK(design.count == d.observations.size());
+  CHECK((design.normal - N).norm() <= 1e-12 * N.norm());
+  CHECK((design.rhs - rhs).norm() <= 1e-12 * rhs.norm());
+  CHECK((design.normal - design.normal.transpose()).norm() == 0.0);
+}

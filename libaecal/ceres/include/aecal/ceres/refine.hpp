@@ -50,7 +50,8 @@ enum class CovarianceScaling {
 /// the optimum (tests/unit/ceres/test_refine.cpp); they differ in cost per solve.
 enum class RefineEngine {
   /// Analytic Jacobian (right perturbation of X), 11 x 11 normal equations accumulated in one
-  /// pass, covariance from the final J^T J: ~15x faster than Ceres on 50 observations.
+  /// pass (from the Jacobian's structure for the default problem), covariance from the final
+  /// J^T J: ~20x faster than Ceres on 50 observations.
   /// Default.
   Dense,
   /// Ceres 2.1 (autodiff, ProductManifold of EigenQuaternionManifold and EuclideanManifold<3>,
@@ -90,8 +91,9 @@ struct RefineOptions {
   bool compute_covariance = true;  ///< fill covariance_X, covariance_P and corner_sigma_mm
   CovarianceScaling covariance_scaling = CovarianceScaling::Conservative;
   ProbeGeometry probe;  ///< for the image corners of corner_sigma_mm
-  /// LM iterations. Usually 3-10; with a strongly anisotropic noise model (sigma_elev /
-  /// sigma_axial ~ 30) an occasional data set crawls along a curved valley for hundreds.
+  /// LM iterations. From the closed form usually 5-10; with a strongly anisotropic noise
+  /// model (sigma_elev / sigma_axial = 30 to 300) at most 28 on 1 800 data sets (dense
+  /// engine, benchmarks/solvers/lm_iterations, docs/benchmarks.md). 1000 is a safety bound.
   int max_iterations = 1000;
   /// Ceres stopping tolerances (relative cost change, max-norm gradient, relative step).
   double function_tolerance = 1e-14;

@@ -15,8 +15,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <charconv>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -86,18 +86,58 @@ inline void checkFinite(const std::vector<Observation>& observations) {
   }
 }
 
+/// sum_i A_i^T A_i and sum_i A_i^T b_i of designBlock(), from the blocks' structure instead of
+/// 12 x 3 x 12 products: with G_i = R_i^T R_i (kept exact, not taken as I, so poses read with
+/// rounded rotations give the same normal matrix as the products), the 4 x 4 blocks are
+///   [x^2 G, xz G, x G, -x R^T; ., z^2 G, z G, -z R^T; ., ., G, -R^T; ., ., ., I] summed,
+/// and the right side is (-x R^T t, -z R^T t, -R^T t, t) summed. A quarter of the products'
+/// arithmetic; equal to them to rounding (tests/unit/core/solvers/test_closed_form.cpp).
 inline ClosedFormDesign accumulateDesign(const std::vector<Observation>& observations) {
-  ClosedFormDesign d;
-  Eigen::Matrix<double, 3, 12> A_i;
-  Eigen::Vector3d b_i;
+  using Mat3 = Eigen::Matrix3d;
+  Mat3 Gxx = Mat3::Zero(), Gxz = Mat3::Zero(), Gx = Mat3::Zero(), Gzz = Mat3::Zero(),
+       Gz = Mat3::Zero(), G1 = Mat3::Zero();
+  Mat3 Rx = Mat3::Zero(), Rz = Mat3::Zero(), R1 = Mat3::Zero();
+  Eigen::Vector3d bx = Eigen::Vector3d::Zero(), bz = Eigen::Vector3d::Zero(),
+                  b1 = Eigen::Vector3d::Zero(), t1 = Eigen::Vector3d::Zero();
   for (const auto& o : observations) {
-    designBlock(o, A_i, b_i);
-    // Coefficient-based: Eigen's blocked GEMM (its default for 12 x 3 x 12) spends more on
-    // packing than on the 432 multiply-adds.
-    d.normal.noalias() += A_i.transpose().lazyProduct(A_i);
-    d.rhs.noalias() += A_i.transpose() * b_i;
-    ++d.count;
+    const Mat3 R = o.base_T_tool.linear();
+    const Eigen::Vector3d t = o.base_T_tool.translation();
+    const double x = o.p_image.x(), z = o.p_image.z();
+    Mat3 G;
+    G.noalias() = R.transpose().lazyProduct(R);
+    Gxx += (x * x) * G;
+    Gxz += (x * z) * G;
+    Gx += x * G;
+    Gzz += (z * z) * G;
+    Gz += z * G;
+    G1 += G;
+    Rx += x * R;
+    Rz += z * R;
+    R1 += R;
+    const Eigen::Vector3d Rtt = R.transpose() * t;
+    bx += x * Rtt;
+    bz += z * Rtt;
+    b1 += Rtt;
+    t1 += t;
   }
+  ClosedFormDesign d;
+  d.count = observations.size();
+  const double n = static_cast<double>(d.count);
+  auto& N = d.normal;
+  N.block<3, 3>(0, 0) = Gxx;
+  N.block<3, 3>(0, 3) = Gxz;
+  N.block<3, 3>(0, 6) = Gx;
+  N.block<3, 3>(0, 9) = -Rx.transpose();
+  N.block<3, 3>(3, 3) = Gzz;
+  N.block<3, 3>(3, 6) = Gz;
+  N.block<3, 3>(3, 9) = -Rz.transpose();
+  N.block<3, 3>(6, 6) = G1;
+  N.block<3, 3>(6, 9) = -R1.transpose();
+  N.block<3, 3>(9, 9) = n * Mat3::Identity();
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < i; ++j) N.block<3, 3>(3 * i, 3 * j) = N.block<3, 3>(3 * j, 3 * i).transpose();
+  }
+  d.rhs << -bx, -bz, -b1, t1;
   return d;
 }
 
@@ -194,11 +234,14 @@ inline PointSpread pointSpread(const std::vector<Observation>& observations) {
   return ps;
 }
 
+/// v with 3 significant digits, as printf's "%.3g" (and an ostream with precision 3) print
+/// it: the one number format of the solvers' messages. std::to_chars costs a tenth of
+/// snprintf, which mattered at 50-observation solve times (~60 us, ~8 messages each).
 inline std::string formatNumber(double v) {
-  std::ostringstream s;
-  s.precision(3);
-  s << v;
-  return s.str();
+  char buf[32];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v,
+                                               std::chars_format::general, 3);
+  return std::string(buf, r.ptr);
 }
 
 /// The verdict from an accumulated design; `observations` is only read for naming the cause.
