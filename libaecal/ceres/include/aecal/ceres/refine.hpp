@@ -51,7 +51,8 @@ enum class CovarianceScaling {
 enum class RefineEngine {
   /// Analytic Jacobian (right perturbation of X), 11 x 11 normal equations accumulated in one
   /// pass (from the Jacobian's structure for the default problem), covariance from the final
-  /// J^T J: ~20x faster than Ceres on 50 observations.
+  /// J^T J: ~10x faster than the Ceres engine on 50 observations, ~20x on 10^5
+  /// (docs/benchmarks.md).
   /// Default.
   Dense,
   /// Ceres 2.1 (autodiff, ProductManifold of EigenQuaternionManifold and EuclideanManifold<3>,
