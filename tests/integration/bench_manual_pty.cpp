@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <thread>
@@ -102,6 +104,68 @@ TEST_CASE("aecal collect --manual on the simulator, scripted through a pseudo-te
   CHECK(static_cast<int>(j.protocol.targets.size()) == recorded);
   const CalibrationResult r = io::readResult(result);
   CHECK(static_cast<int>(r.residuals_mm.size()) == recorded - 1);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
+TEST_CASE("Ctrl-C in aecal collect --manual stops, keeps every observation, and resumes") {
+  // The user records two observations and presses Ctrl-C (ISIG stays on in the raw terminal,
+  // so the pty sends SIGINT). The run must end with the interrupted status (130) by its own
+  // handler (its message, and a pause line in the journal: a process killed by the signal
+  // would also exit 130, but writes neither), with both observations in the journal. Resumed,
+  // it starts from those two, and a second Ctrl-C loses none of them.
+  std::random_device rd;
+  const fs::path dir = fs::temp_directory_path() / ("aecal_manual_int_" + std::to_string(rd()));
+  fs::create_directories(dir);
+  const fs::path result = dir / "result.json";
+  const fs::path journal = dir / "result.journal.jsonl";
+  int recorded = 0;
+  {
+    test::Child c({AECAL_EXE, "collect", "--manual", "--sim", "-o", result.string()}, true);
+    INFO(c.output());
+    REQUIRE(c.waitFor("recorded 0", 30s));
+    for (int k = 0; k < 40 && lastTc(c.output()) <= 0; ++k) press(c, 'Y');
+    REQUIRE(lastTc(c.output()) > 0);
+    press(c, '\r');
+    press(c, '+');
+    press(c, '+');
+    press(c, '+');
+    for (const char key : std::string("Kkk")) {
+      press(c, key);
+      if (seekPlane(c)) press(c, '\r');
+      if (count(c.output(), "recorded observation ") >= 2) break;
+    }
+    recorded = count(c.output(), "recorded observation ");
+    REQUIRE(recorded >= 2);
+    c.write("\x03");
+    REQUIRE(c.wait(30s) == 130);
+    CHECK(c.output().find("interrupted: " + std::to_string(recorded) +
+                          " observations are safe in") != std::string::npos);
+    CHECK(c.output().find("aecal collect --resume " + journal.string()) != std::string::npos);
+  }
+  {
+    const collect::JournalContents j = collect::readJournal(journal);
+    CHECK_FALSE(j.ended);
+    CHECK(static_cast<int>(j.observations.size()) == recorded);
+    std::ifstream in(journal);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK(text.find("interrupted by the user (Ctrl-C)") != std::string::npos);
+  }
+  {
+    test::Child c({AECAL_EXE, "collect", "--resume", journal.string(), "-o", result.string()},
+                  true);
+    INFO(c.output());
+    REQUIRE(c.waitFor("resuming in", 30s));
+    CHECK(c.waitFor(std::to_string(recorded) + " observations so far", 5s));
+    REQUIRE(c.waitFor("recorded " + std::to_string(recorded), 30s));  // the meter line
+    c.write("\x03");
+    REQUIRE(c.wait(30s) == 130);
+    CHECK(c.output().find("interrupted: " + std::to_string(recorded) +
+                          " observations are safe in") != std::string::npos);
+  }
+  const collect::JournalContents j = collect::readJournal(journal);
+  CHECK(static_cast<int>(j.observations.size()) == recorded);
+  CHECK_FALSE(fs::exists(result));  // nothing was solved: no result file pretends otherwise
   std::error_code ec;
   fs::remove_all(dir, ec);
 }
