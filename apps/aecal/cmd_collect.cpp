@@ -254,9 +254,41 @@ class LiveView {
 #endif
 };
 
+/// The probe on the real arm: the journal's when resuming (localise exactly as the interrupted
+/// run did), else the teach file's, else ProbeGeometry's default. Said on stderr: a wrong
+/// aperture or sampling rate scales every AE position and shows no other sign.
+aecal::ProbeGeometry hardwareProbe(const CollectArgs& a,
+                                   const aecal::collect::JournalContents* contents,
+                                   const std::optional<aecal::io::TeachFile>& teach_file) {
+  aecal::ProbeGeometry probe;
+  std::string source =
+      "the default; for another probe give --teach FILE from 'aecal teach --elements N "
+      "--aperture-mm L ...'";
+  if (contents) {
+    probe = contents->probe;
+    source = "from the journal";
+  } else if (teach_file && teach_file->probe) {
+    probe = *teach_file->probe;
+    source = "from " + a.teach;
+  } else if (teach_file) {
+    source = fmt::format(
+        "the default: '{}' has no \"probe\"; for another probe teach again with --elements, "
+        "--aperture-mm, ... or add it (docs/formats.md 'Teach file')",
+        a.teach);
+  }
+  if (!a.quiet)
+    fmt::print(stderr,
+               "aecal collect: probe {} elements, {:g} mm aperture, {:g} MHz AE receiver, {:g} mm "
+               "depth ({})\n",
+               probe.element_count, probe.aperture_mm, probe.sampling_rate_hz / 1e6, probe.depth_mm,
+               source);
+  return probe;
+}
+
 /// The simulator or the real devices, from the command line or (resuming) the journal.
 std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
-                                        const aecal::collect::JournalContents* contents) {
+                                        const aecal::collect::JournalContents* contents,
+                                        const std::optional<aecal::io::TeachFile>& teach_file) {
   const bool journal_hardware = contents && contents->context.value("world", "") == "hardware";
   if (a.hardwareRequested() || journal_hardware) {
     aecal::cli::HardwareEndpoints e = a.hardware;
@@ -265,7 +297,7 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
     if (contents && e.robot_host.empty())
       e.robot_host = contents->context.value("robot", std::string());
     if (contents && e.ae_device.empty()) e.ae_device = contents->context.value("ae", std::string());
-    return aecal::cli::makeHardwareWorld(e, contents ? contents->probe : aecal::ProbeGeometry{});
+    return aecal::cli::makeHardwareWorld(e, hardwareProbe(a, contents, teach_file));
   }
   aecal::sim::SimConfig config;
   if (contents) {
@@ -279,10 +311,11 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
 }
 
 /// The taught poses: the journal's (resume), the teach file's, or the simulated user's.
-aecal::collect::Teach chooseTeach(const CollectArgs& a, CollectWorld* world,
-                                  const aecal::collect::JournalContents* contents) {
+aecal::collect::Teach chooseTeach(CollectWorld* world,
+                                  const aecal::collect::JournalContents* contents,
+                                  const std::optional<aecal::io::TeachFile>& teach_file) {
   if (contents) return contents->teach;
-  if (!a.teach.empty()) return aecal::io::readTeach(a.teach);
+  if (teach_file) return *teach_file;
   if (aecal::sim::World* sim = world ? world->simWorld() : nullptr) return sim->teach();
   throw aecal::InvalidArgument(
       "real hardware needs the taught poses: --teach FILE (record them with 'aecal teach "
@@ -334,16 +367,19 @@ PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
         "without --manual",
         a.resume, contents->strategy));
   r.manual = a.manual || manual_journal;
-  // What the user must supply for hardware is checked before connecting to anything.
+  // The teach file (not when resuming: the journal has the teach and the probe), read and what
+  // the user must supply for hardware checked before connecting to anything.
+  std::optional<aecal::io::TeachFile> teach_file;
+  if (!a.teach.empty() && !resuming) teach_file = aecal::io::readTeach(a.teach);
   if (a.hardwareRequested() && !resuming) {
-    if (a.teach.empty() && !r.manual) (void)chooseTeach(a, nullptr, nullptr);
+    if (!teach_file && !r.manual) (void)chooseTeach(nullptr, nullptr, teach_file);
     if (!a.sos_m_per_s && !a.water_temperature_c) (void)chooseSosMPerS(a, nullptr);
   }
-  r.world = makeWorld(a, contents);
+  r.world = makeWorld(a, contents, teach_file);
   // Manual mode on hardware needs no teach (the user places every pose); its journal keeps a
   // default one.
   const bool need_teach = !(r.manual && a.teach.empty() && r.world->simWorld() == nullptr);
-  if (need_teach || contents) r.teach = chooseTeach(a, r.world.get(), contents);
+  if (need_teach || contents) r.teach = chooseTeach(r.world.get(), contents, teach_file);
   if (need_teach) {
     try {
       (void)collect::estimateFromTeach(r.teach);
@@ -603,8 +639,8 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
   sub->add_option("--ae", a.hardware.ae_device,
                   "Real AE board serial device, e.g. /dev/serial/by-id/usb-... (with --robot)");
   sub->add_option("--teach", a.teach,
-                  "Teach file with the taught poses O, Px, Py and the probe offset (from "
-                  "'aecal teach'; docs/formats.md)");
+                  "Teach file with the taught poses O, Px, Py, the probe offset and, on "
+                  "hardware, the probe geometry (from 'aecal teach'; docs/formats.md)");
   sub->add_option("--rtde-port", a.hardware.rtde_port, "RTDE port (default 30004)");
   sub->add_option("--secondary-port", a.hardware.secondary_port,
                   "URScript secondary interface port (default 30002)");

@@ -40,6 +40,8 @@ struct TeachArgs {
   aecal::cli::HardwareEndpoints hardware;
   std::vector<double> offset_mm;
   std::vector<double> base_up{0.0, 0.0, 1.0};
+  aecal::ProbeGeometry probe;  ///< --elements, --aperture-mm, --sampling-rate-mhz, --depth-mm
+  double sampling_rate_mhz = aecal::ProbeGeometry{}.sampling_rate_hz / 1e6;
   std::string output = "teach.json";
   double window_s = 0.5;
 };
@@ -121,6 +123,8 @@ void runTeach(const TeachArgs& a) {
   aecal::io::TeachFile t;
   t.robot = robot->name();
   t.created = utcNow();
+  t.probe = a.probe;
+  t.probe->sampling_rate_hz = a.sampling_rate_mhz * 1e6;
   t.base_up = vector3(a.base_up, "--base-up").normalized();
   const Eigen::Isometry3d O = teachPose(
       *robot, clock, "O",
@@ -161,6 +165,11 @@ void runTeach(const TeachArgs& a) {
     fmt::print("taught frame: right-handed, image z points down into the tank: OK\n");
   for (const auto& w : e.warnings) fmt::print("taught frame: WARNING: {}\n", w);
   fmt::print(
+      "probe: {} elements, {:g} mm aperture, {:g} MHz AE receiver, {:g} mm depth (--elements, "
+      "--aperture-mm, --sampling-rate-mhz, --depth-mm)\n",
+      t.probe->element_count, t.probe->aperture_mm, t.probe->sampling_rate_hz / 1e6,
+      t.probe->depth_mm);
+  fmt::print(
       "wrote {}; next: aecal collect --robot {} --ae DEVICE --teach {} --water-temp C "
       "--protocol quick -o result.json\n",
       a.output, a.hardware.robot_host, a.output);
@@ -188,12 +197,30 @@ void runTeach(const TeachArgs& a) {
        sub->add_option("--base-up", a->base_up,
                        "Direction out of the tank in the robot base, x,y,z (default 0,0,1)")
            ->delimiter(',');
+       // The probe on the arm, kept in the teach file: `aecal collect --teach` localises the AE
+       // with it (a wrong aperture scales x, a wrong sampling rate z).
+       sub->add_option("--elements", a->probe.element_count, "Probe: number of elements")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str();
+       sub->add_option("--aperture-mm", a->probe.aperture_mm,
+                       "Probe: array length (aperture) L [mm]; pitch = L / elements")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str();
+       sub->add_option("--sampling-rate-mhz", a->sampling_rate_mhz,
+                       "Probe: sampling rate of the AE receiver [MHz]")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str();
+       sub->add_option("--depth-mm", a->probe.depth_mm,
+                       "Probe: imaging depth [mm] (for the image corners)")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str();
        sub->add_option("--still-window", a->window_s,
                        "Seconds the arm must stay still for each pose (its mean is taught)")
            ->capture_default_str();
        sub->add_option("-o,--output", a->output, "Teach file to write")->capture_default_str();
        sub->footer(
            "Example: aecal teach --robot 192.168.1.10 --offset 0,0,45 -o teach.json\n"
+           "Another probe: ... --elements 192 --aperture-mm 50 --sampling-rate-mhz 40\n"
            "Scripted: printf '\\n\\n\\n' | aecal teach --robot HOST --offset 0,0,45 -o t.json\n"
            "Format: docs/formats.md 'Teach file'. Exit status 0 written, 1 an error.");
        sub->callback([a] { runTeach(*a); });

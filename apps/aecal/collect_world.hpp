@@ -160,8 +160,8 @@ inline std::unique_ptr<serial_ae::SerialAeSensor> openAe(const HardwareEndpoints
 /// A real UR controller and AE board, on a steady clock.
 class HardwareCollectWorld final : public CollectWorld {
  public:
-  /// `probe`: the geometry of the probe on the arm (ProbeGeometry's defaults: 128 elements,
-  /// 38 mm, 40 MHz receiver, 40 mm depth).
+  /// `probe`: the geometry of the probe on the arm (the journal's, the teach file's, else
+  /// ProbeGeometry's defaults: 128 elements, 38 mm, 40 MHz receiver, 40 mm depth).
   HardwareCollectWorld(const HardwareEndpoints& endpoints, const ProbeGeometry& probe)
       : endpoints_(endpoints),
         probe_(probe),

@@ -95,8 +95,10 @@ TEST_CASE("aecal teach records O, Px, Py from the controller while the arm is st
     noise_mm = bench.controller.world().config().robot.pose_noise_mm;
   }
   const Eigen::Vector3d off = taught.tool_t_image_offset;
-  Child teach(cmd({"teach", "--offset", fmt::format("{},{},{}", off.x(), off.y(), off.z()), "-o",
-                   teach_path.string()},
+  // Another probe than ProbeGeometry's default, so the file can only hold it from the options.
+  Child teach(cmd({"teach", "--offset", fmt::format("{},{},{}", off.x(), off.y(), off.z()),
+                   "--elements", "192", "--aperture-mm", "50", "--sampling-rate-mhz", "62.5",
+                   "--depth-mm", "55", "-o", teach_path.string()},
                   bench.robotArgs()),
               false);
   const std::vector<std::pair<std::string, Eigen::Isometry3d>> poses = {
@@ -152,10 +154,26 @@ TEST_CASE("aecal teach records O, Px, Py from the controller while the arm is st
   CHECK(rot_deg < 0.087);
   CHECK(t.tool_t_image_offset == off);
   CHECK(t.robot.find("127.0.0.1") != std::string::npos);
+  REQUIRE(t.probe.has_value());
+  CHECK(t.probe->element_count == 192);
+  CHECK(t.probe->aperture_mm == 50.0);
+  CHECK(t.probe->sampling_rate_hz == 62.5e6);  // exact: 62.5 and 1e6 are both exact in binary
+  CHECK(t.probe->depth_mm == 55.0);
+  CHECK(teach.output().find("probe: 192 elements, 50 mm aperture, 62.5 MHz") != std::string::npos);
 }
 
 TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over real bytes") {
-  BenchSim bench(kTimeScale);
+  // A bench with another probe than ProbeGeometry's default: only the teach file says so. With
+  // the default's 38 mm aperture every lateral position would shrink by 38/50 (2.9 mm at the
+  // protocol's x = 12 mm) and with its 40 MHz the depths would grow by 50/40. Measured with the
+  // probe left out of the teach file: RP 4.4 mm instead of 0.16 mm, predicted corner sigma
+  // 7-9 mm instead of 0.5-0.8 mm; the 4-sigma check below still passes then (the covariance is
+  // scaled up by the residuals), so the probe is checked where it is used: the journal.
+  sim::SimConfig world_config = BenchSim::config(7);
+  world_config.probe.element_count = 192;
+  world_config.probe.aperture_mm = 50.0;
+  world_config.probe.sampling_rate_hz = 50e6;
+  BenchSim bench(kTimeScale, world_config);
   Scratch dir;
   io::TeachFile teach;
   double water_c = 0;
@@ -169,6 +187,7 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
     X_true = w.trueToolTImage();
     probe = w.config().probe;
   }
+  teach.probe = probe;
   io::writeTeach(teach, dir.path / "teach.json");
   std::ofstream(dir.path / "bench8.json") << kProtocol;
   const fs::path result_path = dir.path / "run" / "result.json";
@@ -193,6 +212,13 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
   CHECK(journal.ended);
   CHECK(journal.observations.size() == 8);
   CHECK(journal.context.value("world", "") == "hardware");
+  // The teach file's probe is the journal's (a resumed run localises with the journal's).
+  CHECK(child.output().find("probe 192 elements, 50 mm aperture, 50 MHz AE receiver") !=
+        std::string::npos);
+  CHECK(journal.probe.element_count == 192);
+  CHECK(journal.probe.aperture_mm == 50.0);
+  CHECK(journal.probe.sampling_rate_hz == 50e6);
+  CHECK(journal.probe.depth_mm == probe.depth_mm);
 
   const CalibrationResult result = io::readResult(result_path);
   REQUIRE(result.corner_sigma_mm.has_value());
@@ -241,5 +267,31 @@ TEST_CASE("aecal collect names the host and the device it cannot reach") {
                 false);
     REQUIRE(child.wait(30s) == 1);
     CHECK(child.output().find("--teach FILE") != std::string::npos);
+  }
+  SECTION("a teach file with a probe that cannot be") {
+    // Read before connecting: port 1 would refuse, but the teach file is named first.
+    std::string text = io::teachToJsonText(teach);
+    const auto end = text.rfind('}');
+    text.insert(end - 1,
+                ",\n  \"probe\": {\"element_count\": 192, \"aperture_mm\": 0, "
+                "\"sampling_rate_hz\": 4e7, \"depth_mm\": 40}");
+    std::ofstream(dir.path / "bad.json") << text;
+    Child child(cmd({"collect", "--robot", "127.0.0.1:1", "--ae", "/dev/null", "--teach",
+                     (dir.path / "bad.json").string(), "--sos", "1480", "--protocol", "quick", "-o",
+                     (dir.path / "r.json").string()}),
+                false);
+    REQUIRE(child.wait(30s) == 1);
+    INFO(child.output());
+    CHECK(child.output().find((dir.path / "bad.json").string()) != std::string::npos);
+    CHECK(child.output().find("/probe/aperture_mm") != std::string::npos);
+    CHECK(child.output().find("cannot reach") == std::string::npos);
+  }
+  SECTION("aecal teach: a probe option that is not positive") {
+    Child child(cmd({"teach", "--robot", "127.0.0.1:1", "--aperture-mm", "-50", "--offset",
+                     "0,0,45", "-o", (dir.path / "t.json").string()}),
+                false);
+    REQUIRE(child.wait(30s) == 2);  // a command-line error, before connecting
+    CHECK(child.output().find("--aperture-mm") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir.path / "t.json"));
   }
 }

@@ -18,7 +18,10 @@ struct BenchSim {
   /// `time_scale` simulated seconds per wall second: the arm moves and the AE frames come that
   /// much faster, so a collection of several observations takes seconds of wall time.
   explicit BenchSim(double time_scale, std::uint64_t seed = 7)
-      : controller(config(seed), controllerOptions(time_scale)),
+      : BenchSim(time_scale, config(seed)) {}
+  /// The bench of `world_config` (e.g. another probe).
+  BenchSim(double time_scale, const sim::SimConfig& world_config)
+      : controller(world_config, controllerOptions(time_scale)),
         servers(controller),
         ae(sim_servers::simAeSource(controller), aeOptions(controller, time_scale)) {
     ae.start();

@@ -187,10 +187,15 @@ ojson transformToJson(const Eigen::Isometry3d& T);
 /// A finite number as JSON, or "Infinity" / "-Infinity" / "NaN".
 ojson numberToJson(double v);
 
+/// Which keys a probe object has: all five, or all but the speed of sound (the teach file's:
+/// the speed of sound comes from the water when collecting).
+enum class ProbeKeys { WithSos, WithoutSos };
 /// Probe geometry <-> JSON {"element_count", "aperture_mm", "sampling_rate_hz", "sos_m_per_s",
-/// "depth_mm"}; reading requires all keys and positive values.
-ojson probeToJson(const ProbeGeometry& probe);
-ProbeGeometry probeFromJson(const JsonCursor& c);
+/// "depth_mm"} (WithoutSos: no "sos_m_per_s"; reading leaves ProbeGeometry's default).
+/// Reading requires all keys, no others, a positive integer element count and positive finite
+/// numbers.
+ojson probeToJson(const ProbeGeometry& probe, ProbeKeys keys = ProbeKeys::WithSos);
+ProbeGeometry probeFromJson(const JsonCursor& c, ProbeKeys keys = ProbeKeys::WithSos);
 /// Ground truth <-> JSON {"tool_T_image", "P_base_mm", "sos_true_m_per_s"}.
 ojson truthToJson(const GroundTruth& truth);
 GroundTruth truthFromJson(const JsonCursor& c);

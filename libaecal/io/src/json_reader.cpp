@@ -396,12 +396,13 @@ ojson numberToJson(double v) {
   return v;
 }
 
-ojson probeToJson(const ProbeGeometry& probe) {
-  return {{"element_count", probe.element_count},
-          {"aperture_mm", probe.aperture_mm},
-          {"sampling_rate_hz", probe.sampling_rate_hz},
-          {"sos_m_per_s", probe.sos_m_per_s},
-          {"depth_mm", probe.depth_mm}};
+ojson probeToJson(const ProbeGeometry& probe, ProbeKeys keys) {
+  ojson j = {{"element_count", probe.element_count},
+             {"aperture_mm", probe.aperture_mm},
+             {"sampling_rate_hz", probe.sampling_rate_hz}};
+  if (keys == ProbeKeys::WithSos) j["sos_m_per_s"] = probe.sos_m_per_s;
+  j["depth_mm"] = probe.depth_mm;
+  return j;
 }
 
 namespace {
@@ -412,15 +413,19 @@ double positive(const JsonCursor& c) {
 }
 }  // namespace
 
-ProbeGeometry probeFromJson(const JsonCursor& c) {
-  c.requireObject({"element_count", "aperture_mm", "sampling_rate_hz", "sos_m_per_s", "depth_mm"});
+ProbeGeometry probeFromJson(const JsonCursor& c, ProbeKeys keys) {
+  if (keys == ProbeKeys::WithSos)
+    c.requireObject(
+        {"element_count", "aperture_mm", "sampling_rate_hz", "sos_m_per_s", "depth_mm"});
+  else
+    c.requireObject({"element_count", "aperture_mm", "sampling_rate_hz", "depth_mm"});
   ProbeGeometry g;
   const JsonCursor n = c.member("element_count");
   g.element_count = n.integer();
   if (g.element_count < 1) n.expected("a positive element count");
   g.aperture_mm = positive(c.member("aperture_mm"));
   g.sampling_rate_hz = positive(c.member("sampling_rate_hz"));
-  g.sos_m_per_s = positive(c.member("sos_m_per_s"));
+  if (keys == ProbeKeys::WithSos) g.sos_m_per_s = positive(c.member("sos_m_per_s"));
   g.depth_mm = positive(c.member("depth_mm"));
   return g;
 }

@@ -19,7 +19,7 @@ constexpr double kMinTeachDistanceMm = 1.0;
 TeachFile teachFromCursor(const detail::JsonCursor& c) {
   c.checkFormat("aecal-teach", kTeachFormatVersion);
   c.requireObject({"format", "version", "robot", "created", "base_T_tool_O", "base_t_Px_mm",
-                   "base_t_Py_mm", "tool_t_image_offset_mm", "base_up"});
+                   "base_t_Py_mm", "tool_t_image_offset_mm", "base_up", "probe"});
   TeachFile t;
   if (const auto r = c.optionalMember("robot")) t.robot = r->string();
   if (const auto d = c.optionalMember("created")) t.created = d->string();
@@ -45,6 +45,14 @@ TeachFile teachFromCursor(const detail::JsonCursor& c) {
     if (!(v.norm() > 1e-9)) up->expected("a non-zero direction (e.g. [0, 0, 1])");
     t.base_up = v.normalized();
   }
+  if (const auto probe = c.optionalMember("probe")) {
+    probe->requireObject();
+    if (const auto sos = probe->optionalMember("sos_m_per_s"))
+      sos->fail(
+          "the speed of sound is not part of the teach file (it changes with the water); give "
+          "it when collecting: 'aecal collect --water-temp C' or '--sos M_PER_S'");
+    t.probe = detail::probeFromJson(*probe, detail::ProbeKeys::WithoutSos);
+  }
   return t;
 }
 
@@ -56,6 +64,20 @@ void validateForWrite(const TeachFile& t) {
   if (const std::string p = detail::rotationProblem(t.base_T_tool_O.linear()); !p.empty())
     throw InvalidArgument("teach file: base_T_tool_O: " + p);
   if (!(t.base_up.norm() > 1e-9)) throw InvalidArgument("teach file: base_up is zero");
+  if (t.probe) {
+    const ProbeGeometry& p = *t.probe;
+    const auto positive = [](double v, const char* key) {
+      if (!(std::isfinite(v) && v > 0))
+        throw InvalidArgument(
+            fmt::format("teach file: probe.{} = {} must be a positive number", key, v));
+    };
+    if (p.element_count < 1)
+      throw InvalidArgument(fmt::format(
+          "teach file: probe.element_count = {} must be a positive integer", p.element_count));
+    positive(p.aperture_mm, "aperture_mm");
+    positive(p.sampling_rate_hz, "sampling_rate_hz");
+    positive(p.depth_mm, "depth_mm");
+  }
 }
 
 }  // namespace
@@ -73,15 +95,16 @@ TeachFile readTeach(const std::filesystem::path& path) {
 std::string teachToJsonText(const TeachFile& t) {
   validateForWrite(t);
   const auto vec = [](const Eigen::Vector3d& v) { return detail::ojson{v.x(), v.y(), v.z()}; };
-  const detail::ojson j = {{"format", "aecal-teach"},
-                           {"version", kTeachFormatVersion},
-                           {"robot", t.robot},
-                           {"created", t.created},
-                           {"base_T_tool_O", detail::transformToJson(t.base_T_tool_O)},
-                           {"base_t_Px_mm", vec(t.base_t_Px)},
-                           {"base_t_Py_mm", vec(t.base_t_Py)},
-                           {"tool_t_image_offset_mm", vec(t.tool_t_image_offset)},
-                           {"base_up", vec(t.base_up.normalized())}};
+  detail::ojson j = {{"format", "aecal-teach"},
+                     {"version", kTeachFormatVersion},
+                     {"robot", t.robot},
+                     {"created", t.created},
+                     {"base_T_tool_O", detail::transformToJson(t.base_T_tool_O)},
+                     {"base_t_Px_mm", vec(t.base_t_Px)},
+                     {"base_t_Py_mm", vec(t.base_t_Py)},
+                     {"tool_t_image_offset_mm", vec(t.tool_t_image_offset)},
+                     {"base_up", vec(t.base_up.normalized())}};
+  if (t.probe) j["probe"] = detail::probeToJson(*t.probe, detail::ProbeKeys::WithoutSos);
   return detail::prettyJson(j);
 }
 

@@ -8,14 +8,19 @@
 ///      "robot": "UR at 192.168.1.10", "created": "2026-03-02T10:15:00Z",
 ///      "base_T_tool_O": [[r00, r01, r02, x], [r10, r11, r12, y], [r20, r21, r22, z], [0, 0, 0,
 ///      1]], "base_t_Px_mm": [x, y, z], "base_t_Py_mm": [x, y, z], "tool_t_image_offset_mm": [x, y,
-///      z], "base_up": [0, 0, 1]}
+///      z], "base_up": [0, 0, 1],
+///      "probe": {"element_count": 128, "aperture_mm": 38.0, "sampling_rate_hz": 40000000.0,
+///                "depth_mm": 40.0}}
 ///
+/// "probe" is optional (files written before it existed read as the default ProbeGeometry).
 /// Poses are the tooltip (the controller's TCP) in the robot base, translations in mm.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 
+#include "aecal/core/probe.hpp"
 #include "aecal/core/teach.hpp"
 
 namespace aecal::io {
@@ -23,8 +28,14 @@ namespace aecal::io {
 inline constexpr int kTeachFormatVersion = 1;
 
 /// Content of a teach file: what the user taught (core/teach.hpp; base_up normalised on
-/// reading) and where and when.
+/// reading), the probe it was taught with, and where and when.
 struct TeachFile : Teach {
+  /// The probe on the arm: element count, aperture [mm], the AE receiver's sampling rate [Hz],
+  /// imaging depth [mm]. Its sos_m_per_s is not part of the file (not written, left at the
+  /// default on reading): the speed of sound comes from the water when collecting
+  /// (`aecal collect --water-temp` / `--sos`). nullopt: the file has none (written before the
+  /// field existed, or by hand without it); `aecal collect` then uses ProbeGeometry's default.
+  std::optional<ProbeGeometry> probe;
   /// Where it was taught ("UR at 192.168.1.10"); informational, may be empty.
   std::string robot;
   /// When it was taught, ISO 8601 UTC; informational, may be empty.
@@ -33,7 +44,7 @@ struct TeachFile : Teach {
 
 /// Parses teach-file JSON text. Throws ParseError naming `source_name`, the line and column and
 /// the field (an unknown key, a missing one, a pose that is not rigid, Px or Py less than 1 mm
-/// from O, a zero base_up).
+/// from O, a zero base_up, a probe value that is not positive, a speed of sound in the probe).
 TeachFile parseTeach(std::string_view text, const std::string& source_name);
 
 /// Reads a teach file (IoError naming the path if it cannot be read; ParseError as parseTeach).
@@ -43,7 +54,8 @@ TeachFile readTeach(const std::filesystem::path& path);
 std::string teachToJsonText(const TeachFile& teach);
 
 /// Writes teachToJsonText(teach) atomically (temporary file + rename). Throws InvalidArgument
-/// for non-finite numbers or a pose that is not rigid, IoError naming the path.
+/// for non-finite numbers, a pose that is not rigid or a probe value that is not positive,
+/// IoError naming the path.
 void writeTeach(const TeachFile& teach, const std::filesystem::path& path);
 
 }  // namespace aecal::io
