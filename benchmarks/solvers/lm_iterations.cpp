@@ -8,6 +8,7 @@
 //   lm_iterations [--sets N]   (default 300)
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>

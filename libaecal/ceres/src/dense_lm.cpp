@@ -308,12 +308,13 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
                  const RefineOptions& options) {
   // Ceres' LEVENBERG_MARQUARDT trust region (trust_region_minimizer.cc,
   // levenberg_marquardt_strategy.cc) with its default constants, so both engines take the
-  // same path: Jacobi column scaling c_j = 1 / (1 + |J_j|); step (H~ + D / radius) z = -g~
+  // same path until the end of a run: Jacobi column scaling c_j = 1 / (1 + |J_j|); step (H~ + D / radius) z = -g~
   // with D = diag(H~) clamped to [1e-6, 1e32]; accept when the actual / predicted decrease
   // > 1e-3, then radius /= max(1/3, 1 - (2 ratio - 1)^3); on rejection radius /= mu, mu *= 2.
   // Two additions, both about the end of a run (see polishAndConverge and the model's test):
-  // it stops when the model promises less than the function tolerance, and every stop but
-  // the gradient's ends with one undamped Gauss-Newton step.
+  // it also stops when the model promises less than the function tolerance, and the
+  // parameter- and function-tolerance stops end with one undamped Gauss-Newton step (the
+  // gradient, minimum-radius and iteration-limit stops do not).
   constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
   constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32, kMinRelativeDecrease = 1e-3;
   const bool with_scale = options.estimate_scale;
@@ -344,17 +345,27 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
   Matrix11 H_new;
   Vector11 g_new;
   // The step of the trust-region subproblem with radius r (r = infinity: the undamped
-  // Gauss-Newton step).
-  auto step = [&](double r) {
+  // Gauss-Newton step, NaN when the normal equations are numerically singular: LDLT pivots
+  // below 1e-14 of the largest, the covariance's rank test. There a damped step stays bounded
+  // but an undamped one divides rounding by rounding along the null direction).
+  auto step = [&](double r) -> Vector11 {
     Vector11 c = Vector11::Ones();
     c.head(k) = (Vector11::Ones() + H.diagonal().cwiseSqrt()).head(k).cwiseInverse();
     Matrix11 A = c.asDiagonal() * H * c.asDiagonal();
     const Vector11 gs = c.cwiseProduct(g);
-    if (std::isfinite(r)) {
+    const bool damped = std::isfinite(r);
+    if (damped) {
       for (int j = 0; j < k; ++j) A(j, j) += std::clamp(A(j, j), kMinDiagonal, kMaxDiagonal) / r;
     }
     for (int j = k; j < 11; ++j) A(j, j) = 1.0;  // pinned scale: z_j = 0
-    return Vector11(c.cwiseProduct(A.ldlt().solve(-gs)));
+    const Eigen::LDLT<Matrix11> ldlt(A);
+    if (!damped) {
+      const Vector11 pivots = ldlt.vectorD().cwiseAbs();
+      if (!(pivots.head(k).minCoeff() > 1e-14 * pivots.head(k).maxCoeff())) {
+        return Vector11::Constant(std::numeric_limits<double>::quiet_NaN()).eval();
+      }
+    }
+    return c.cwiseProduct(ldlt.solve(-gs));
   };
   auto take = [&](const State& x_new, double cost_new) {
     x = x_new;
@@ -363,24 +374,29 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
     g = g_new;
     if (!with_scale) pinScale(H, g);
   };
-  // Every test below but the gradient's decides from the cost, whose rounding noise is
-  // ~1e-13 relative here (residuals of ~0.1 mm from poses of ~500 mm, whitened by 0.05 mm):
-  // above the function tolerance, so a run stops where the cost can no longer tell a step
-  // from noise, measured up to ~2e-6 sigma from the optimum. One undamped Gauss-Newton step
-  // from there lands on the optimum to the gradient's precision; its actual cost change is
-  // rounding of either sign, so it is taken unless the cost rises by more than 1e-10
-  // relative (far above rounding, far below any change a bad step would make).
+  // The parameter-tolerance and both function-tolerance tests decide from the cost or the
+  // step, and the cost's rounding noise is ~3e-13 relative here (residuals of ~0.1 mm from
+  // poses of ~500 mm, whitened by 0.05 mm; measured by re-evaluating at one point): above
+  // the function tolerance, so a run stops where the cost can no longer tell a step from
+  // noise, measured up to ~2e-6 sigma from the optimum. One undamped Gauss-Newton step from
+  // there lands on the optimum to the gradient's precision (the step's accuracy, not the
+  // acceptance test, gives that). Its actual cost change is rounding of either sign, so it is
+  // taken unless the cost rises by more than 1e-12 relative (a few times the noise): a guard
+  // against a step the model got wrong, which then leaves the run where it stopped.
   auto polishAndConverge = [&](const std::string& why) {
     const Vector11 d = step(std::numeric_limits<double>::infinity());
-    bool taken = false;
+    std::string polish = "; the final Gauss-Newton step was not taken (singular normal equations)";
     if (d.allFinite()) {
       const State x_new = x.plus(d, with_scale);
       const double cost_new = ev.evaluate(x_new, &H_new, &g_new);
-      taken = std::isfinite(cost_new) && cost_new <= cost * (1.0 + 1e-10);
-      if (taken) take(x_new, cost_new);
+      if (std::isfinite(cost_new) && cost_new <= cost * (1.0 + 1e-12)) {
+        take(x_new, cost_new);
+        polish = ", then one Gauss-Newton step";
+      } else {
+        polish = "; the final Gauss-Newton step was not taken (the cost rose)";
+      }
     }
-    converge(why + (taken ? ", then one Gauss-Newton step"
-                          : "; the final Gauss-Newton step was not taken (the cost rose)"));
+    converge(why + polish);
     run.cost_history.push_back(cost);
   };
   if (gradientSmall(g)) {

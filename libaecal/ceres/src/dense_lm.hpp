@@ -1,9 +1,10 @@
 #pragma once
 // Private to aecal::ceres: the dense Levenberg–Marquardt engine of refine() (RefineEngine::Dense).
 // Same problem, same cost, same trust-region rules and stopping tests as the Ceres engine in
-// refine.cpp, with the Jacobian written out analytically and the 11 x 11 normal equations
-// accumulated in one pass, so a 50-observation refinement costs microseconds instead of the
-// fixed overhead of building and preprocessing a ceres::Problem.
+// refine.cpp, plus one stopping test and a final Gauss-Newton step (dense_lm.cpp, denseLm),
+// with the Jacobian written out analytically and the 11 x 11 normal equations accumulated in
+// one pass, so a 50-observation refinement costs tens of microseconds instead of the fixed
+// overhead of building and preprocessing a ceres::Problem.
 
 #include <string>
 #include <vector>

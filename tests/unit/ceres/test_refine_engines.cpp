@@ -21,10 +21,12 @@ TEST_CASE("dense and Ceres engines reach the same optimum, cost and covariance",
           "[refine][engine]") {
   // 40 noisy observations, 4 of them outliers (3-6 mm), start 0.2 rad / 10 mm from the truth,
   // a 2 % axial scale error for the scale runs. Tolerances:
-  // - Each engine stops when a step lowers the cost by < function_tolerance = 1e-14 relative
-  //   or moves < parameter_tolerance = 1e-12 relative; near the optimum the cost excess is
-  //   1/2 d^T H d, so each is within sqrt(2e-14 F) ~ 1e-6 predicted sigmas (F ~ 3n/2 = 60) of
-  //   it. 1e-4 of the predicted corner sigma bounds the difference of the two with ~50x margin.
+  // - Ceres stops when a step changes the cost by < function_tolerance = 1e-14 relative or
+  //   moves < parameter_tolerance = 1e-12 relative, i.e. where the cost's rounding noise
+  //   (~3e-13 relative, dense_lm.cpp) hides the remaining decrease; near the optimum the cost
+  //   excess is 1/2 d^T H d, so it is within sqrt(2 * 3e-13 F) ~ 6e-6 predicted sigmas
+  //   (F ~ 3n/2 = 60) of it. The dense engine ends with a Gauss-Newton step onto it. 1e-4 of
+  //   the predicted corner sigma bounds the difference of the two with ~15x margin.
   // - Costs at two points 1e-6 sigma apart differ by ~1e-12 relative (quadratic); allow 1e-10.
   // - Covariances are (J^T J)^-1 at points 1e-6 sigma apart, J smooth: allow 1e-6 relative.
   SyntheticOptions so;
@@ -75,14 +77,15 @@ TEST_CASE("dense and Ceres engines reach the same optimum, cost and covariance",
         if (with_scale) CHECK((a.scale - b.scale).norm() < 1e-6);
         // Cost history: initial cost first, one entry per iteration, never increasing (LM only
         // accepts decreasing steps; a rejected step repeats the current cost), except that
-        // the final Gauss-Newton step is taken when the cost rises by rounding, at most 1e-10
+        // the final Gauss-Newton step is taken when the cost rises by rounding, at most 1e-12
         // relative (the engine's bound, dense_lm.cpp).
         const std::vector<double>& h = a.summary.cost_history;
         REQUIRE(h.size() == static_cast<std::size_t>(a.summary.iterations) + 1);
+        REQUIRE(h.size() >= 2);  // the start is 0.2 rad off: at least one iteration
         CHECK(h.front() == a.summary.initial_cost);
         CHECK(h.back() == a.summary.final_cost);
         for (std::size_t k = 1; k + 1 < h.size(); ++k) CHECK(h[k] <= h[k - 1]);
-        CHECK(h.back() <= h[h.size() - 2] * (1.0 + 1e-10));
+        CHECK(h.back() <= h[h.size() - 2] * (1.0 + 1e-12));
         ++combinations;
       }
     }
@@ -115,7 +118,7 @@ TEST_CASE("both engines refuse a covariance when the data cannot determine X",
     o.base_T_tool = B;
   }
   CalibrationResult start;
-  start.tool_T_image = X;
+  start.tool_T_image = X * aecal::test::randomPerturbation(rng, 0.01, 1.0);
   start.P_base = d.truth->P_base;
   for (RefineEngine engine : {RefineEngine::Dense, RefineEngine::Ceres}) {
     RefineOptions o;
@@ -125,6 +128,14 @@ TEST_CASE("both engines refuse a covariance when the data cannot determine X",
     CHECK_FALSE(r.covariance_X.has_value());
     CHECK_FALSE(r.corner_sigma_mm.has_value());
     CHECK(r.summary.message.find("rank deficient") != std::string::npos);
+    // Along the null direction the cost is flat: a damped step stays bounded, an undamped
+    // Gauss-Newton step would divide rounding by rounding there. The dense engine's final
+    // step must refuse (singular normal equations), so X stays within the start's 0.01 rad /
+    // 1 mm of the truth: 3 mm at the corners (<= 1 mm + 0.01 rad x ~110 mm lever) bounds it.
+    CHECK(aecal::test::maxCornerErrorMm(r.tool_T_image, X) < 3.0);
+    if (engine == RefineEngine::Dense && r.summary.message.find("Gauss-Newton") != std::string::npos) {
+      CHECK(r.summary.message.find("not taken (singular normal equations)") != std::string::npos);
+    }
   }
 }
 

@@ -46,8 +46,10 @@ enum class CovarianceScaling {
 };
 
 /// Which implementation of the Levenberg–Marquardt refinement runs. Both minimise the same
-/// cost with the same trust-region rules, tolerances and covariance, and agree to ~1e-12 at
-/// the optimum (tests/unit/ceres/test_refine.cpp); they differ in cost per solve.
+/// cost with the same trust-region rules, tolerances and covariance (the dense engine adds a
+/// stopping test and a final Gauss-Newton step, docs/solvers.md), and agree at the optimum to
+/// far below its uncertainty (tests/unit/ceres/test_refine_engines.cpp); they differ in cost
+/// per solve.
 enum class RefineEngine {
   /// Analytic Jacobian (right perturbation of X), 11 x 11 normal equations accumulated in one
   /// pass (from the Jacobian's structure for the default problem), covariance from the final

@@ -13,9 +13,9 @@
 /// the second column of R_X does not enter.
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <charconv>
 #include <limits>
 #include <string>
 #include <vector>
@@ -235,8 +235,8 @@ inline PointSpread pointSpread(const std::vector<Observation>& observations) {
 }
 
 /// v with 3 significant digits, as printf's "%.3g" (and an ostream with precision 3) print
-/// it: the one number format of the solvers' messages. std::to_chars costs a tenth of
-/// snprintf, which mattered at 50-observation solve times (~60 us, ~8 messages each).
+/// it: the one number format of the solvers' messages. std::to_chars instead of an
+/// ostringstream or snprintf: formatting was 8 % of a 50-observation auto solve (callgrind).
 inline std::string formatNumber(double v) {
   char buf[32];
   const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v,
