@@ -49,7 +49,8 @@ Row run(aecal::RefineEngine engine, double elevational_mm, int count, int sets) 
   }
   std::sort(its.begin(), its.end());
   const auto at = [&](double q) {
-    return its[std::min(its.size() - 1, static_cast<std::size_t>(q * static_cast<double>(its.size())))];
+    return its[std::min(its.size() - 1,
+                        static_cast<std::size_t>(q * static_cast<double>(its.size())))];
   };
   row.median = at(0.5);
   row.p90 = at(0.9);

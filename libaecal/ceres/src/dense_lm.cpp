@@ -308,13 +308,14 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
                  const RefineOptions& options) {
   // Ceres' LEVENBERG_MARQUARDT trust region (trust_region_minimizer.cc,
   // levenberg_marquardt_strategy.cc) with its default constants, so both engines take the
-  // same path until the end of a run: Jacobi column scaling c_j = 1 / (1 + |J_j|); step (H~ + D / radius) z = -g~
-  // with D = diag(H~) clamped to [1e-6, 1e32]; accept when the actual / predicted decrease
-  // > 1e-3, then radius /= max(1/3, 1 - (2 ratio - 1)^3); on rejection radius /= mu, mu *= 2.
-  // Two additions, both about the end of a run (see polishAndConverge and the model's test):
-  // it also stops when the model promises less than the function tolerance, and the
-  // parameter- and function-tolerance stops end with one undamped Gauss-Newton step (the
-  // gradient, minimum-radius and iteration-limit stops do not).
+  // same path until the end of a run: Jacobi column scaling c_j = 1 / (1 + |J_j|); step
+  // (H~ + D / radius) z = -g~ with D = diag(H~) clamped to [1e-6, 1e32]; accept when the
+  // actual / predicted decrease > 1e-3, then radius /= max(1/3, 1 - (2 ratio - 1)^3); on
+  // rejection radius /= mu, mu *= 2. Two additions, both about the end of a run (see
+  // polishAndConverge and the model's test): it also stops when the model promises less
+  // than the function tolerance, and the parameter- and function-tolerance stops end with
+  // one undamped Gauss-Newton step (the gradient, minimum-radius and iteration-limit stops
+  // do not).
   constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
   constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32, kMinRelativeDecrease = 1e-3;
   const bool with_scale = options.estimate_scale;
@@ -422,10 +423,10 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
         // until the parameter tolerance ended the run: on 50 observations that was 7 of 12
         // iterations, all at the optimum's cost to 17 digits.
         if (!(predicted > options.function_tolerance * cost)) {
-          polishAndConverge("function tolerance reached: the model predicts a relative cost "
-                            "decrease " +
-                            formatNumber(cost > 0 ? predicted / cost : 0.0) + " <= " +
-                            formatNumber(options.function_tolerance));
+          polishAndConverge(
+              "function tolerance reached: the model predicts a relative cost decrease " +
+              formatNumber(cost > 0 ? predicted / cost : 0.0) +
+              " <= " + formatNumber(options.function_tolerance));
           break;
         }
         const State x_new = x.plus(d, with_scale);
@@ -435,8 +436,8 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
         // function_tolerance * cost ends the run.
         if (std::abs(cost - cost_new) <= options.function_tolerance * cost) {
           polishAndConverge("function tolerance reached: relative cost change " +
-                            formatNumber(std::abs(cost - cost_new) / cost) + " <= " +
-                            formatNumber(options.function_tolerance));
+                            formatNumber(std::abs(cost - cost_new) / cost) +
+                            " <= " + formatNumber(options.function_tolerance));
           break;
         }
         if (std::isfinite(cost_new) && ratio > kMinRelativeDecrease) {

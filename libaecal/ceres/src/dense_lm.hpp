@@ -1,5 +1,6 @@
 #pragma once
-// Private to aecal::ceres: the dense Levenberg–Marquardt engine of refine() (RefineEngine::Dense).
+// Private to aecal::ceres: the dense Levenberg–Marquardt engine of refine()
+// (RefineEngine::Dense).
 // Same problem, same cost, same trust-region rules and stopping tests as the Ceres engine in
 // refine.cpp, plus one stopping test and a final Gauss-Newton step (dense_lm.cpp, denseLm),
 // with the Jacobian written out analytically and the 11 x 11 normal equations accumulated in

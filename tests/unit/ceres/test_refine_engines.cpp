@@ -9,8 +9,8 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/ceres/refine.hpp"
-#include "dense_lm.hpp"  // libaecal/ceres/src: the engine's private interface
 #include "aecal_test/synthetic.hpp"
+#include "dense_lm.hpp"  // libaecal/ceres/src: the engine's private interface
 #include "helpers.hpp"
 
 using namespace aecal;
@@ -133,7 +133,7 @@ TEST_CASE("both engines refuse a covariance when the data cannot determine X",
     // step must refuse (singular normal equations), so X stays within the start's 0.01 rad /
     // 1 mm of the truth: 3 mm at the corners (<= 1 mm + 0.01 rad x ~110 mm lever) bounds it.
     CHECK(aecal::test::maxCornerErrorMm(r.tool_T_image, X) < 3.0);
-    if (engine == RefineEngine::Dense && r.summary.message.find("Gauss-Newton") != std::string::npos) {
+    if (engine == RefineEngine::Dense) {
       CHECK(r.summary.message.find("not taken (singular normal equations)") != std::string::npos);
     }
   }

@@ -135,7 +135,8 @@ inline ClosedFormDesign accumulateDesign(const std::vector<Observation>& observa
   N.block<3, 3>(6, 9) = -R1.transpose();
   N.block<3, 3>(9, 9) = n * Mat3::Identity();
   for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < i; ++j) N.block<3, 3>(3 * i, 3 * j) = N.block<3, 3>(3 * j, 3 * i).transpose();
+    for (int j = 0; j < i; ++j)
+      N.block<3, 3>(3 * i, 3 * j) = N.block<3, 3>(3 * j, 3 * i).transpose();
   }
   d.rhs << -bx, -bz, -b1, t1;
   return d;
@@ -239,8 +240,8 @@ inline PointSpread pointSpread(const std::vector<Observation>& observations) {
 /// ostringstream or snprintf: formatting was 8 % of a 50-observation auto solve (callgrind).
 inline std::string formatNumber(double v) {
   char buf[32];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v,
-                                               std::chars_format::general, 3);
+  const std::to_chars_result r =
+      std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 3);
   return std::string(buf, r.ptr);
 }
 
