@@ -36,6 +36,8 @@ const char* toString(Status s) {
       return "move refused";
     case Status::Interrupted:
       return "interrupted";
+    case Status::ProbeMismatch:
+      return "probe mismatch";
   }
   return "unknown";
 }
@@ -335,8 +337,13 @@ struct Collector::Impl {
                     "trigger out, then resume"};
       }
       if (r.ntotal > 0 && r.es >= 1 && r.es <= r.ntotal && r.dly_samples >= 0 && r.tc >= 0 &&
-          std::isfinite(r.dly_samples))
+          std::isfinite(r.dly_samples)) {
+        // Before any reading is used: a wrong probe would scale every observation.
+        if (const std::string why = elementCountMismatch(r, opt.probe); !why.empty())
+          throw Pause{Status::ProbeMismatch, fmt::format("{}: {}", ae.name(), why),
+                      kProbeMismatchAdvice};
         return r;
+      }
     }
     throw Pause{Status::AeSilent,
                 fmt::format("{} sent {} malformed readings in a row (ES outside [1, ntotal], "

@@ -118,8 +118,11 @@ ManualEvent ManualSession::record() {
       return {Kind::Refused,
               fmt::format("not recorded: {}; check the AE board's power and cable", e.what())};
     }
-    if (r.tc > 0 && r.ntotal > 0 && r.es >= 1 && r.es <= r.ntotal && r.dly_samples >= 0)
+    if (r.tc > 0 && r.ntotal > 0 && r.es >= 1 && r.es <= r.ntotal && r.dly_samples >= 0) {
+      if (const std::string why = elementCountMismatch(r, opt_.probe); !why.empty())
+        return {Kind::Refused, fmt::format("not recorded: {}; {}", why, kProbeMismatchAdvice)};
       lit.push_back(r);
+    }
   }
   if (lit.empty())
     return {Kind::Refused,

@@ -198,6 +198,37 @@ TEST_CASE("an AE that never lights pauses with what to do", "[collect][engine][s
   fs::remove(path);
 }
 
+TEST_CASE("a probe configured with another element count pauses before anything is recorded",
+          "[collect][engine][sim]") {
+  // The simulated board counts the world's 128 elements; the run is told the probe has 192
+  // over 50 mm (a teach file for another probe). Every AE position would be scaled by
+  // 50/38, so the first valid reading must pause the run with the numbers and what to do.
+  sim::SimConfig cfg;
+  cfg.seed = 6;
+  sim::World world(cfg);
+  REQUIRE(world.config().probe.element_count == 128);
+  const fs::path path = scratch("probe_mismatch.jsonl");
+  CollectOptions opt = optionsFor(world, "fast");
+  opt.probe.element_count = 192;
+  opt.probe.aperture_mm = 50.0;
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
+  Collector c(world.robot(), world.ae(), world.clock(), quickProtocol(), world.teach(), opt,
+              journal);
+  const CollectReport rep = c.run();
+  INFO(rep.message);
+  CHECK(rep.status == Status::ProbeMismatch);
+  CHECK(std::string(toString(rep.status)) == "probe mismatch");
+  CHECK(rep.message.find("ntotal = 128") != std::string::npos);
+  CHECK(rep.message.find("configured with 192") != std::string::npos);
+  CHECK(rep.what_to_do.find("aecal teach --elements") != std::string::npos);
+  CHECK(rep.recorded == 0);
+  const JournalContents jc = readJournal(path);
+  CHECK(jc.observations.empty());
+  CHECK_FALSE(jc.origin.has_value());
+  fs::remove(path);
+}
+
 TEST_CASE("a plan outside the workspace is refused before anything is sent",
           "[collect][engine][sim][safety]") {
   // paper: a ceiling 10 mm above O; the 20 mm raise of the first rotation's safe approach

@@ -199,6 +199,20 @@ TEST_CASE("ManualSession refuses what it cannot record, and says what to do") {
     CHECK(ev.kind == ManualEvent::Kind::Refused);
     CHECK(ev.message.find("hold it still") != std::string::npos);
   }
+  SECTION("a probe configured with another element count than the board's") {
+    // The AE in the plane, so frames are lit, but the probe says 192 elements: recording
+    // would scale x by the wrong pitch.
+    placeAe(world, {0, 0, 20});
+    ManualOptions other = opt;
+    other.probe.element_count = 192;
+    ManualSession wrong(world.robot(), world.ae(), world.clock(), other, journal,
+                        world.trueToolTImage());
+    const ManualEvent ev = wrong.record();
+    CHECK(ev.kind == ManualEvent::Kind::Refused);
+    CHECK(ev.message.find("ntotal = 128") != std::string::npos);
+    CHECK(ev.message.find("aecal teach --elements") != std::string::npos);
+    CHECK(wrong.recorded() == 0);
+  }
   SECTION("jogs are off") {
     CHECK(s.handleKey('X').kind == ManualEvent::Kind::Refused);
     CHECK(s.handleKey('+').kind == ManualEvent::Kind::Ignored);

@@ -42,6 +42,7 @@ enum class Status {
   AeSilent,        ///< the AE board sent nothing valid (unplugged, timeouts, garbage)
   MoveRefused,     ///< a planned move broke the workspace or speed limits; nothing was sent
   Interrupted,     ///< the caller's stop flag (Ctrl-C): robot stopped, journal closed
+  ProbeMismatch,   ///< the AE board's element count is not the probe's (wrong probe geometry)
 };
 
 /// "completed", "not found", ...

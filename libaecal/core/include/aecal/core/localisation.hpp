@@ -92,6 +92,25 @@ inline Eigen::Vector3d localise(const AeReading& reading, const ProbeGeometry& p
   return {x, 0.0, z};
 }
 
+/// "" when `reading` comes from a board with the probe's element count, else what is wrong
+/// (callers add what to do: kProbeMismatchAdvice). The lateral position uses the board's
+/// ntotal, but the pitch is probe.aperture_mm / ntotal: a board that counts 192 elements
+/// while the probe is configured as the default 128 means the probe's aperture and sampling
+/// rate are most likely the default's too, and every AE position (and X) would be scaled
+/// without another sign.
+inline std::string elementCountMismatch(const AeReading& reading, const ProbeGeometry& probe) {
+  if (reading.ntotal == probe.element_count) return {};
+  return "the AE board reports ntotal = " + std::to_string(reading.ntotal) +
+         " elements but the probe is configured with " + std::to_string(probe.element_count) +
+         " (aperture " + detail::localisationNumberText(probe.aperture_mm) + " mm)";
+}
+
+/// What to do about an elementCountMismatch().
+inline constexpr const char* kProbeMismatchAdvice =
+    "record the teach file again with the probe's geometry ('aecal teach --elements N "
+    "--aperture-mm L --sampling-rate-mhz F --depth-mm D') and start a new collection with it "
+    "(a journal keeps the probe it began with)";
+
 /// Speed of sound in pure water [m/s] at temperature_c [deg C], Marczak (1997), "Water as a
 /// standard in the measurements of speed of sound in liquids", J. Acoust. Soc. Am. 102(5):
 ///     c = 1402.385 + 5.038813 T - 5.799136e-2 T^2 + 3.287156e-4 T^3
