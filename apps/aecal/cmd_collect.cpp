@@ -472,6 +472,12 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
   line.finish();
   std::signal(SIGINT, previous);
   journal.close();
+  if (rep.status == Status::ProbeMismatch) {
+    // Resuming would keep the journal's (wrong) probe: the way on is a new collection.
+    fmt::print(stderr, "aecal collect stopped ({}): {}\n  what to do: {}\n",
+               collect::toString(rep.status), rep.message, rep.what_to_do);
+    throw aecal::cli::Exit{aecal::cli::kError};
+  }
   if (rep.status != Status::Completed) {
     fmt::print(stderr,
                "aecal collect paused ({}): {}\n  what to do: {}\n  {} of {} observations are "

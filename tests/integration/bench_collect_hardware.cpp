@@ -234,6 +234,47 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
   }
 }
 
+TEST_CASE("aecal collect stops, not pauses, when the AE board's element count is not the probe's") {
+  // The bench's board counts the default 128 elements; the teach file says 192 over 50 mm (a
+  // teach file made for another probe). The first valid AE frame must stop the run before
+  // anything is recorded, say why with the numbers and what to do, and not offer --resume
+  // (which would keep the journal's wrong probe).
+  BenchSim bench(kTimeScale, BenchSim::config(8));
+  Scratch dir;
+  io::TeachFile teach;
+  double water_c = 0;
+  {
+    std::lock_guard lk(bench.controller.worldMutex());
+    const sim::World& w = bench.controller.world();
+    REQUIRE(w.config().probe.element_count == 128);
+    static_cast<Teach&>(teach) = w.teach();
+    water_c = w.config().water.temperature_c;
+  }
+  ProbeGeometry other;
+  other.element_count = 192;
+  other.aperture_mm = 50.0;
+  teach.probe = other;
+  io::writeTeach(teach, dir.path / "teach.json");
+  const fs::path result_path = dir.path / "run" / "result.json";
+  Child child(cmd({"collect", "--ae", bench.ae.devicePath(), "--teach",
+                   (dir.path / "teach.json").string(), "--water-temp", std::to_string(water_c),
+                   "--protocol", "quick", "-o", result_path.string()},
+                  bench.robotArgs()),
+              false);
+  REQUIRE(child.wait(60s) == 1);
+  INFO(child.output());
+  CHECK(child.output().find("stopped (probe mismatch)") != std::string::npos);
+  CHECK(child.output().find("ntotal = 128") != std::string::npos);
+  CHECK(child.output().find("configured with 192") != std::string::npos);
+  CHECK(child.output().find("aecal teach --elements") != std::string::npos);
+  CHECK(child.output().find("--resume") == std::string::npos);
+  CHECK_FALSE(fs::exists(result_path));
+  const collect::JournalContents journal =
+      collect::readJournal(dir.path / "run" / "result.journal.jsonl");
+  CHECK(journal.observations.empty());
+  CHECK_FALSE(journal.origin.has_value());
+}
+
 TEST_CASE("aecal collect names the host and the device it cannot reach") {
   Scratch dir;
   io::TeachFile teach;
