@@ -59,6 +59,26 @@ bool seekPlane(test::Child& c) {
   return false;
 }
 
+/// From the taught O: find the plane and record, then bigger steps (8 mm, 16 deg) and, for
+/// each key of `keys` (rotations about the AE, translations), the key and a record after
+/// re-finding the plane (the taught X's error tilts it away). Stops once `enough` observations
+/// are recorded; returns how many were.
+int recordAlong(test::Child& c, const std::string& keys, int enough) {
+  // The simulated user taught O with the AE a few mm ahead along +y: find the plane first.
+  for (int k = 0; k < 40 && lastTc(c.output()) <= 0; ++k) press(c, 'Y');
+  REQUIRE(lastTc(c.output()) > 0);
+  press(c, '\r');
+  press(c, '+');
+  press(c, '+');
+  press(c, '+');
+  for (const char key : keys) {
+    if (count(c.output(), "recorded observation ") >= enough) break;
+    press(c, key);
+    if (seekPlane(c)) press(c, '\r');
+  }
+  return count(c.output(), "recorded observation ");
+}
+
 }  // namespace
 
 TEST_CASE("aecal collect --manual on the simulator, scripted through a pseudo-terminal") {
@@ -71,22 +91,8 @@ TEST_CASE("aecal collect --manual on the simulator, scripted through a pseudo-te
   REQUIRE(c.waitFor("manual mode: Enter record", 30s));
   REQUIRE(c.waitFor("recorded 0", 30s));
 
-  // The simulated user taught O with the AE a few mm ahead along +y: find the plane first.
   press(c, '1');  // not a key of manual mode: ignored, the meter is redrawn
-  for (int k = 0; k < 40 && lastTc(c.output()) <= 0; ++k) press(c, 'Y');
-  REQUIRE(lastTc(c.output()) > 0);
-  press(c, '\r');
-
-  // Bigger steps (8 mm, 16 deg), then rotations about the AE and a translation, recording
-  // after each (re-finding the plane when the taught X's error tilts it away).
-  press(c, '+');
-  press(c, '+');
-  press(c, '+');
-  for (const char key : std::string("KkkJjjIiiX")) {
-    press(c, key);
-    if (seekPlane(c)) press(c, '\r');
-  }
-  const int recorded = count(c.output(), "recorded observation ");
+  const int recorded = recordAlong(c, "KkkJjjIiiX", 1000);
   const int refused = count(c.output(), "not recorded");
   INFO("recorded " << recorded << ", refused " << refused);
   REQUIRE(recorded >= 6);
@@ -124,18 +130,7 @@ TEST_CASE("Ctrl-C in aecal collect --manual stops, keeps every observation, and 
     test::Child c({AECAL_EXE, "collect", "--manual", "--sim", "-o", result.string()}, true);
     INFO(c.output());
     REQUIRE(c.waitFor("recorded 0", 30s));
-    for (int k = 0; k < 40 && lastTc(c.output()) <= 0; ++k) press(c, 'Y');
-    REQUIRE(lastTc(c.output()) > 0);
-    press(c, '\r');
-    press(c, '+');
-    press(c, '+');
-    press(c, '+');
-    for (const char key : std::string("Kkk")) {
-      press(c, key);
-      if (seekPlane(c)) press(c, '\r');
-      if (count(c.output(), "recorded observation ") >= 2) break;
-    }
-    recorded = count(c.output(), "recorded observation ");
+    recorded = recordAlong(c, "KkkJjj", 2);
     REQUIRE(recorded >= 2);
     c.write("\x03");
     REQUIRE(c.wait(30s) == 130);
