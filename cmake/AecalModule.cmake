@@ -35,7 +35,16 @@ function(aecal_test)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} aecal_test_support Catch2::Catch2WithMain
     aecal_warnings)
-  catch_discover_tests(${T_NAME} TEST_PREFIX "${T_NAME}:" DISCOVERY_TIMEOUT 60)
+  # A TEST_CASE name that ctest splits or Catch2 misreads fails the build (CheckTestNames.cmake)
+  # rather than becoming ctest entries that run nothing; --warn NoTests makes an entry that
+  # still matches no test case fail instead of passing. tools/check-test-count checks the
+  # one-entry-one-test-case mapping after a ctest run (docs/testing.md).
+  add_custom_command(TARGET ${T_NAME} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DTEST_EXECUTABLE=$<TARGET_FILE:${T_NAME}>
+      -P ${PROJECT_SOURCE_DIR}/cmake/CheckTestNames.cmake
+    COMMENT "Checking the TEST_CASE names of ${T_NAME}" VERBATIM)
+  catch_discover_tests(${T_NAME} TEST_PREFIX "${T_NAME}:" DISCOVERY_TIMEOUT 60
+    EXTRA_ARGS --warn NoTests)
 endfunction()
 
 # aecal_fuzzer(NAME <name> SOURCES ... LIBS ... [CORPUS <dir>]): a libFuzzer target, built only

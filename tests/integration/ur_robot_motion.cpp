@@ -70,7 +70,7 @@ TEST_CASE("a pure rotation is sent with the angular limits and completes") {
   CHECK((bench.truePose().translation() - start.translation()).norm() <= 0.1 + 1e-9);
 }
 
-TEST_CASE("protective stop mid-move aborts with RobotStopError; unlock, then move again") {
+TEST_CASE("protective stop mid-move aborts with RobotStopError, then unlock and move again") {
   UrBench bench;
   ur::UrRobot robot(bench.robotOptions());
   const Eigen::Isometry3d start = robot.pose();

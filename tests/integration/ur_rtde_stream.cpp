@@ -63,7 +63,7 @@ TEST_CASE("e-Series: v2, controller version, 500 Hz for 2 s without loss") {
   CHECK(*s.runtime_state == ur::rtde::runtime_state::kStopped);
 }
 
-TEST_CASE("CB3: 125 Hz for 2 s without loss; 500 Hz is refused with a clear error") {
+TEST_CASE("CB3: 125 Hz for 2 s without loss, and 500 Hz is refused with a clear error") {
   auto copt = UrBench::defaultControllerOptions();
   copt.e_series = false;
   UrBench bench(copt);

@@ -112,7 +112,7 @@ TEST_CASE("quick protocol on the simulator: sub-millimetre X, mid-plane to 0.1 m
   }
 }
 
-TEST_CASE("faults pause the run; resuming keeps every observation exactly once",
+TEST_CASE("faults pause the run, and resuming keeps every observation exactly once",
           "[collect][engine][sim][faults]") {
   struct Case {
     sim::FaultKind kind;

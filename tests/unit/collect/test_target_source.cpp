@@ -155,7 +155,7 @@ TEST_CASE("a resumed run collects a journaled choice before asking the source ag
   fs::remove(path);
 }
 
-TEST_CASE("journal: chosen targets must come in order; undo withdraws an observation",
+TEST_CASE("journal: chosen targets must come in order, and undo withdraws an observation",
           "[collect][journal]") {
   const fs::path path = scratch("undo.jsonl");
   Protocol p;

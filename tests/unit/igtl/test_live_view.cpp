@@ -303,7 +303,7 @@ TEST_CASE("a client that disconnects mid-stream disturbs neither publishing nor 
   CHECK(s.errors == 0);
 }
 
-TEST_CASE("a client that stops reading is dropped; the others keep receiving", "[igtl]") {
+TEST_CASE("a client that stops reading is dropped, the others keep receiving", "[igtl]") {
   LiveViewOptions o = freePort();
   o.max_rate_hz = 1e5;  // next to no coalescing: fill the stuck client's buffers quickly
   o.max_queued_messages = 8;

@@ -44,7 +44,7 @@ TEST_CASE("default line ntotal,DLY,ES,TC parses into the reading's fields", "[se
   CHECK(d.reading->es == 64);
 }
 
-TEST_CASE("line ends: \\n, \\r and \\r\\n; blank lines are ignored, not faults",
+TEST_CASE("line ends: LF, CR and CRLF, and blank lines are ignored, not faults",
           "[serial_ae][parser]") {
   LineParser parser;
   const auto out = feedAll(parser, "128,1,1,1\r\n128,2,2,2\n128,3,3,3\r\n\n   \n");

@@ -55,7 +55,7 @@ std::vector<double> session(std::uint64_t seed, int targets, int steps_per_targe
 
 }  // namespace
 
-TEST_CASE("same seed, same run bit for bit; another seed differs", "[sim][determinism]") {
+TEST_CASE("same seed, same run bit for bit, and another seed differs", "[sim][determinism]") {
   const std::vector<double> a = session(7, 6, 5);
   const std::vector<double> b = session(7, 6, 5);
   const std::vector<double> c = session(8, 6, 5);

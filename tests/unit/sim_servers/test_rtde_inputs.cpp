@@ -53,7 +53,7 @@ TEST_CASE("speed slider: v scaled by s and a by s^2, so a move takes 1/s as long
   CHECK(moveDurationS(0.0) == Approx(full / 0.01).margin(1e-9));
 }
 
-TEST_CASE("speed slider is reported, clamped to [0, 1], NaN ignored") {
+TEST_CASE("speed slider is reported, clamped to 0..1, NaN ignored") {
   SimController c(sim::SimConfig{}, SimControllerOptions{});
   CHECK(c.snapshot().speed_slider_fraction == 1.0);  // a booted controller's slider: 100 %
   c.setSpeedSliderFraction(0.4);
@@ -66,7 +66,7 @@ TEST_CASE("speed slider is reported, clamped to [0, 1], NaN ignored") {
   CHECK(c.snapshot().speed_slider_fraction == 0.0);
 }
 
-TEST_CASE("digital outputs change only where the mask is set; analog outputs by index") {
+TEST_CASE("digital outputs change only where the mask is set, analog outputs by index") {
   SimController c(sim::SimConfig{}, SimControllerOptions{});
   CHECK(c.snapshot().digital_output_bits == 0);
   c.setDigitalOutputs(0b1111, 0b1010);

@@ -47,7 +47,7 @@ TEST_CASE("SteadyClock::sleepForS lets at least the requested time pass") {
   CHECK(slept < 5.0);
 }
 
-TEST_CASE("SteadyClock::sleepForS(0) returns at once; bad durations are refused") {
+TEST_CASE("SteadyClock::sleepForS(0) returns at once, bad durations are refused") {
   aecal::SteadyClock clock;
   const double t0 = clock.nowS();
   clock.sleepForS(0.0);

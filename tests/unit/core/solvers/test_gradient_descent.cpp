@@ -80,7 +80,7 @@ TEST_CASE("GD gradient matches central differences of the cost", "[gd]") {
   }
 }
 
-TEST_CASE("GD from identity fails or crawls on a 14-point data set; closed form does not",
+TEST_CASE("GD from identity fails or crawls on a 14-point data set, the closed form does not",
           "[gd][paper]") {
   // The paper (Exp. III): with the identity as the initial matrix, gradient descent did not
   // converge on small manual data sets. The closed form needs no initial guess.
@@ -144,7 +144,7 @@ TEST_CASE("GD multi-start keeps the best start (the paper's remedy)", "[gd]") {
   CHECK(rotationErrorDeg(gd.tool_T_image, d.truth->tool_T_image) < 1.0);
 }
 
-TEST_CASE("GD options are validated; degenerate input does not throw", "[gd]") {
+TEST_CASE("GD options are validated, and degenerate input does not throw", "[gd]") {
   aecal::GdOptions bad;
   bad.armijo_c = 1.5;
   std::string why;

@@ -145,7 +145,7 @@ TEST_CASE("every line the server writes is received: count vs expected, rate not
   CHECK(reader.stats().rejected() == 0);
 }
 
-TEST_CASE("the simulator's AE through the pty; its garbage frames are rejected, not read",
+TEST_CASE("the simulator's AE through the pty, its garbage frames rejected, not read",
           "[serial_ae][pty_server][sim]") {
   aecal::sim::World world;  // default SimConfig, seed 1: deterministic readings
   world.addFault(aecal::sim::Fault::byCount(aecal::sim::FaultKind::GarbageReading, 15, 10));
@@ -192,7 +192,7 @@ TEST_CASE("the simulator's AE through the pty; its garbage frames are rejected, 
   CHECK(reader.stats().out_of_range == invalid);
 }
 
-TEST_CASE("injected garbage, overlong and cut lines are counted by the reader; readings go on",
+TEST_CASE("injected garbage, overlong and cut lines are counted by the reader, and readings go on",
           "[serial_ae][pty_server]") {
   CountingAe source;
   PtyAeServer server(source, fastOptions());
@@ -212,7 +212,7 @@ TEST_CASE("injected garbage, overlong and cut lines are counted by the reader; r
   CHECK(server.stats().injected_bytes == 517);
 }
 
-TEST_CASE("unplug is an IoError for the reader; replug gives a new pty that reopen(path) reads",
+TEST_CASE("unplug is an IoError for the reader, and replug gives a new pty that reopen(path) reads",
           "[serial_ae][pty_server]") {
   CountingAe source;
   std::vector<std::string> plug_events;
@@ -281,7 +281,7 @@ TEST_CASE("behind a stable link, reopen() on the same name works after replug",
   CHECK_FALSE(std::filesystem::exists(o.link_path));
 }
 
-TEST_CASE("the simulated board's unplug fault unplugs the pty; its return replugs it",
+TEST_CASE("the simulated board's unplug fault unplugs the pty, and its return replugs it",
           "[serial_ae][pty_server][sim]") {
   aecal::sim::World world;
   // Frames 20..29 find the board unplugged (every read attempt counts as a frame).
