@@ -7,8 +7,9 @@ set -euo pipefail
 packages=(build-essential cmake libeigen3-dev libceres-dev libfmt-dev catch2 libcli11-dev
           nlohmann-json3-dev libasio-dev libbenchmark-dev libopenigtlink-dev)
 if [ "${1:-}" = "--test" ]; then
-  # clang: the libFuzzer tests; chromium: the HTML report is checked in a real browser.
-  packages+=(clang libclang-rt-14-dev chromium)
+  # clang: the libFuzzer tests; chromium: the HTML report is checked in a real browser;
+  # python3: tools/check-test-count and tools/regen-doc-tables (CI checks, docs/testing.md).
+  packages+=(clang libclang-rt-14-dev chromium python3)
 fi
 missing=()
 for p in "${packages[@]}"; do
