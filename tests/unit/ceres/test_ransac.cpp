@@ -79,3 +79,37 @@ TEST_CASE("RANSAC edge cases: too few observations, bad options", "[ransac][erro
   o.confidence = 1.0;
   CHECK_THROWS_WITH(ransac(d.observations, o), Catch::Contains("confidence"));
 }
+
+TEST_CASE("RANSAC threshold from both sides: 3.0 and 3.9 sigma kept, 4.2 and 6 sigma rejected",
+          "[ransac][threshold]") {
+  // The threshold T = 4.03 is the 99.9 % quantile of chi_3, the whitened residual norm of a
+  // true inlier: P(chi_3 > t) = erfc(t / sqrt 2) + sqrt(2 / pi) t exp(-t^2 / 2), so
+  //   P(> 3.0) = 2.9e-2, P(> 3.9) = 1.6e-3, P(> 4.03) = 1.0e-3, P(> 4.2) = 5.2e-4.
+  // A residual of 3.0 or 3.9 is one that more than one inlier in a thousand reaches: kept.
+  // 4.2 and 6.0 are reached by fewer (5.2e-4, 7.5e-8): rejected. So any T outside
+  // (3.9, 4.2) fails here. The data are noise-free and one observation is moved laterally by
+  // d sigma_lateral: the other observations determine X and P exactly, so that observation's
+  // whitened residual is d exactly (no sampling spread: the outcome is deterministic).
+  const NoiseSigmas sigma;  // the defaults RansacOptions uses
+  for (const auto& [d, rejected] :
+       {std::pair{3.0, false}, std::pair{3.9, false}, std::pair{4.2, true}, std::pair{6.0, true}}) {
+    SyntheticOptions so;
+    so.count = 30;
+    so.seed = 17;
+    Dataset data = makeSynthetic(so);
+    const std::size_t moved = 11;
+    data.observations[moved].p_image.x() += d * sigma.lateral_mm;
+    INFO("displacement " << d << " sigma");
+    // The exact model sees the moved observation at d sigma.
+    CHECK(whitenedResidualNorm(data.observations[moved], data.truth->tool_T_image,
+                               data.truth->P_base, sigma) == Approx(d).epsilon(1e-9));
+    const RansacResult r = ransac(data.observations);
+    INFO(r.summary.message);
+    REQUIRE(r.found);
+    if (rejected) {
+      CHECK(r.rejected == std::vector<std::size_t>{moved});
+    } else {
+      CHECK(r.rejected.empty());
+    }
+  }
+}

@@ -6,6 +6,10 @@ if(TARGET aecal::sim)
   list(APPEND collect_test_libs aecal::sim)
 endif()
 aecal_test(NAME collect_tests SOURCES ${collect_test_sources} LIBS ${collect_test_libs})
+# The journal's write + fsync promise under injected faults: its own executable because it
+# replaces write() and fsync() for the whole program (test_journal_durability.cpp).
+aecal_test(NAME collect_journal_durability_tests SOURCES test_journal_durability.cpp
+  LIBS aecal::collect)
 # Manual mode (collect/manual.hpp) on the simulator's devices.
 if(TARGET aecal::sim)
   aecal_test(NAME collect_manual_tests SOURCES test_manual.cpp LIBS aecal::collect aecal::sim)

@@ -1,5 +1,5 @@
-// Tests of aecal/core/localisation.hpp: the properties MATH.md pins for Eq. 1-2 (centre element
-// at x = 0, first element at -L/2 + pitch/2, z linear in DLY and SOS and inverse in f_s,
+// Tests of aecal/core/localisation.hpp: the properties docs/math.md pins for Eq. 1-2 (centre
+// element at x = 0, first element at -L/2 + pitch/2, z linear in DLY and SOS and inverse in f_s,
 // one-way time of flight), rejection of bad readings with the field named, and the
 // Marczak (1997) speed of sound against tabulated reference values.
 
@@ -96,6 +96,52 @@ TEST_CASE("Eq. 2: z is one-way, linear in DLY and SOS, and divides by the sampli
     // Additive in DLY (z(d1 + d2) = z(d1) + z(d2)): no offset term.
     const double z_half = aecal::localise(reading(128, 10, d / 2), probe).z();
     CHECK(2 * z_half == Approx(z).margin(8 * kEps * z));
+  }
+}
+
+TEST_CASE("Eq. 1-2 on six hand-computed readings", "[localise]") {
+  // Each expected value is worked out by hand from docs/math.md, x = L (ES - (ntotal + 1)/2) /
+  // ntotal and z = 1000 DLY SOS / f_s, with exact fractions (not from the code). The cases
+  // differ in every input, so a wrong constant (the 1000, the +1, the /2), a swapped
+  // multiply/divide or a swapped argument changes at least one of them by far more than the
+  // tolerance: a few roundings of the product, 4 eps relative.
+  struct Case {
+    double L;  // aperture [mm]
+    int ntotal, es;
+    double dly, fs_hz, sos;
+    double x, z;  // expected [mm]
+  };
+  const Case cases[] = {
+      // 38 (1 - 64.5) / 128 = -2413/128;  1000 * 1000 * 1540 / 40e6 = 38.5
+      {38.0, 128, 1, 1000.0, 40e6, 1540.0, -2413.0 / 128, 38.5},
+      // 50 (100 - 96.5) / 192 = 175/192;  1000 * 2600.5 * 1482.34 / 30e6
+      //   = 3854825.17 / 30000 = 385482517/3000000 = 128.494172333...
+      {50.0, 192, 100, 2600.5, 30e6, 1482.34, 175.0 / 192, 385482517.0 / 3000000},
+      // 40 (64 - 32.5) / 64 = 19.6875;  1000 * 512 * 1500 / 20e6 = 38.4
+      {40.0, 64, 64, 512.0, 20e6, 1500.0, 19.6875, 38.4},
+      // 40 (33 - 32.5) / 64 = 0.3125;  1000 * 0.25 * 1480 / 50e6 = 0.0074
+      {40.0, 64, 33, 0.25, 50e6, 1480.0, 0.3125, 0.0074},
+      // one element: x = 0.3 (1 - 1) / 1 = 0;  40000 samples at 40 MHz = 1 ms, at 1540 m/s
+      // one way = 1540 mm
+      {0.3, 1, 1, 40000.0, 40e6, 1540.0, 0.0, 1540.0},
+      // 38 (128 - 64.5) / 128 = 2413/128;  1000 * 123.456 * 1450 / 62.5e6 = 179011.2 / 62500
+      //   = 2.8641792
+      {38.0, 128, 128, 123.456, 62.5e6, 1450.0, 2413.0 / 128, 2.8641792},
+  };
+  for (const Case& c : cases) {
+    aecal::ProbeGeometry probe;
+    probe.element_count = c.ntotal;
+    probe.aperture_mm = c.L;
+    probe.sampling_rate_hz = c.fs_hz;
+    probe.sos_m_per_s = c.sos;
+    INFO("L " << c.L << " ntotal " << c.ntotal << " ES " << c.es << " DLY " << c.dly << " f_s "
+              << c.fs_hz << " SOS " << c.sos);
+    const Eigen::Vector3d p = aecal::localise(reading(c.ntotal, c.es, c.dly), probe);
+    CHECK(p.x() == Approx(c.x).epsilon(4 * kEps).margin(4 * kEps * c.L));
+    CHECK(p.y() == 0.0);
+    CHECK(p.z() == Approx(c.z).epsilon(4 * kEps));
+    CHECK(aecal::lateralPositionMm(c.es, c.ntotal, c.L) == p.x());
+    CHECK(aecal::axialPositionMm(c.dly, c.sos, c.fs_hz) == p.z());
   }
 }
 
