@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/sim/config.hpp"
+#include "aecal_test/predicted_spread.hpp"
 #include "paper.hpp"
 
 using namespace aecal;
@@ -131,11 +132,41 @@ TEST_CASE("Experiment III (reduced): repeatability of short calibrations", "[pap
   // reaches X_true. (Not required of the manual runs: ~11 points in 15 min, each 0.5-1 mm off
   // the mid-plane, can miss by more than kReachedCornerErrorMm.)
   CHECK(pipeline.reached == o.collections);
-  // 14 points of the quick protocol determine X to about the noise floor over sqrt(14) per
-  // corner direction (~0.04 mm) times the lever of the corners (up to 40 mm deep over the
-  // +-30 deg tilts: a factor of a few): the repeatability of the pipeline is well under the
-  // paper's best, 0.80 mm at the worst corner.
+  // The repeatability of the pipeline is well under the paper's best, 0.80 mm at the worst
+  // corner...
   CHECK(pipeline.repeatability_mm.maxCoeff() < 0.80);
+  // ...and within the sampling spread of what the noise model predicts. The design: one more
+  // quick collection in the first world. The spread of the pipeline's estimator (weighted
+  // with its default sigmas) under the simulator's noise, to first order
+  // (aecal_test/predicted_spread.hpp), with per-axis image noise [mm, 1 sigma]:
+  //   pose (reported, one sample): 0.03 per axis and 0.01 deg over <= 140 mm (tooltip to the
+  //     AE) = 0.024, together 0.038 (conservative if the engine averages samples);
+  //   lateral: sqrt((pitch / sqrt 12)^2 + pose^2) = sqrt(0.0857^2 + 0.038^2) = 0.094;
+  //   axial: sqrt((sample sqrt(1/12 + 1/4))^2 + pose^2) = sqrt(0.0214^2 + 0.038^2) = 0.044;
+  //   elevational: sqrt(rms(|y|)^2 + pose^2), |y| the run's true mid-plane errors.
+  // The repeatability of K runs is a sample sd (norm over 3 axes): its relative sd is at most
+  // 1/sqrt(2 (K - 1)) (one axis dominating), 0.35 for K = 5; 3 sd above the prediction is
+  // 2.06 x. The five worlds' designs differ a little from this one (their own teach-in).
+  {
+    sim::SimConfig cfg;
+    cfg.seed = o.seed;
+    sim::World world(cfg);
+    const CollectionRun design = collectAutomatic(world, quickProtocol());
+    REQUIRE(design.completed);
+    double ss = 0;
+    for (double y : design.midplane_error_mm) ss += y * y;
+    const double rms_y = std::sqrt(ss / static_cast<double>(design.midplane_error_mm.size()));
+    const double pose = std::hypot(0.03, 0.01 * M_PI / 180.0 * 140.0);
+    const double pitch = 38.0 / 128.0, sample_mm = 1000.0 * 1482.4 / 40e6;
+    const Eigen::Vector3d noise(std::hypot(pitch / std::sqrt(12.0), pose), std::hypot(rms_y, pose),
+                                std::hypot(sample_mm * std::sqrt(1.0 / 12.0 + 0.25), pose));
+    const Eigen::Vector4d predicted = test::predictedCornerSigmaMm(
+        design.observations, world.trueToolTImage(), pipelineOptions(0).refine.sigma.vector(),
+        noise, ProbeGeometry{});
+    const double k_spread = 1.0 + 3.0 / std::sqrt(2.0 * (o.collections - 1));
+    INFO("predicted corner sigma " << predicted.transpose() << " (rms |y| " << rms_y << ")");
+    for (int k = 0; k < 4; ++k) CHECK(pipeline.repeatability_mm[k] < k_spread * predicted[k]);
+  }
   // GD from X0 = I starts 135 deg from X_true (the simulator's holder): within its default
   // iterations it does not get there, so it is worse than the pipeline both against the truth
   // and in the scatter of its X over the runs.

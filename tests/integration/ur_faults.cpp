@@ -176,7 +176,12 @@ TEST_CASE("dashboard client: wrong port and refused unlock are clear errors") {
     ur::DashboardClient d(o);
     const auto t0 = std::chrono::steady_clock::now();
     CHECK_THROWS_AS(d.connect(), TimeoutError);
-    CHECK(secondsSince(t0) < 1.0);
+    // It waited the 300 ms it was given (a lower bound, which load cannot break), and not the
+    // 2 s default (DashboardOptions) or longer: 2 s is 1.7 s above the given timeout, far more
+    // than a loaded machine delays a wake-up.
+    const double waited_s = secondsSince(t0);
+    CHECK(waited_s >= 0.3);
+    CHECK(waited_s < ur::DashboardOptions{}.timeout.count() / 1000.0);
   }
   SECTION("commands and replies") {
     ur::DashboardOptions o;

@@ -83,8 +83,11 @@ TEST_CASE("protective stop mid-move aborts with RobotStopError, then unlock and 
   } catch (const RobotStopError& e) {
     CHECK_THAT(e.what(), Catch::Contains("protective stop"));
   }
-  // Detected within a few RTDE periods of the stop, far sooner than the move's end.
-  CHECK(secondsSince(t0) < 1.0);
+  // The client saw the stop in the stream rather than waiting out the move's 10 s timeout
+  // (the stopped arm never ends the move). Half that timeout separates the two whatever the
+  // machine's load: a loaded 2-core machine delays a wake-up by tens of ms, not 4.6 s. (On an
+  // idle machine it takes 0.4 s + a few 2 ms RTDE periods; this is not a latency benchmark.)
+  CHECK(secondsSince(t0) < 0.5 * 10.0);
   CHECK(robot.state() == RobotState::ProtectiveStop);
   CHECK(robot.dashboard().safetyStatus() == ur::rtde::safety_mode::kProtectiveStop);
   const double stopped_at = (bench.truePose().translation() - start.translation()).norm();

@@ -124,8 +124,19 @@ TEST_CASE("recipe ids are per connection") {
   CHECK(a.recipe().id == 1);
   CHECK(b.recipe().id == 1);
   CHECK(bench.servers.rtdeClients() == 2);
-  a.waitForNext(0, 1000ms);
-  b.waitForNext(0, 1000ms);
+  // Both connections stream: two successive packages each, later in controller time by a
+  // whole number of 125 Hz periods (timestamps are k * period in double, ~1e-12 s; a cycle
+  // the loaded server skipped makes that number 2, not a fraction).
+  for (ur::RtdeClient* c : {&a, &b}) {
+    const auto first = c->waitForNext(0, 1000ms);
+    const auto second = c->waitForNext(first.sequence, 1000ms);
+    CHECK(second.sequence > first.sequence);
+    REQUIRE(first.timestamp_s);
+    REQUIRE(second.timestamp_s);
+    const double periods = (*second.timestamp_s - *first.timestamp_s) * 125.0;
+    CHECK(periods >= 1.0 - 1e-6);
+    CHECK(periods == Approx(std::round(periods)).margin(1e-6));
+  }
 }
 
 TEST_CASE("NOT_FOUND and IN_USE in the setup reply name the field") {

@@ -9,6 +9,7 @@
 #include "aecal/ceres/pipeline.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/uncertainty.hpp"
+#include "aecal_test/predicted_spread.hpp"
 #include "aecal_test/synthetic.hpp"
 #include "helpers.hpp"
 
@@ -224,8 +225,9 @@ TEST_CASE("Monte Carlo: the weighted estimator's corner spread matches the predi
   // truth is the Cramér-Rao bound; the ML (image-frame, whitened) estimator reaches it. A sample sd
   // from K = 200 trials has relative sd ~ 1/sqrt(2K) = 5 %, so 15 % is ~3 sd. The unweighted
   // base-frame estimator is unbiased but not efficient with these anisotropic sigmas
-  // (elevational 6x lateral, axial 0.5x; measured 1.18-1.23x, so the margin is ~1 sd of the
-  // estimate): its spread must exceed the bound by more than the 15 % noise band.
+  // (elevational 6x lateral, axial 0.5x): its spread must match its own first-order
+  // covariance, the sandwich A^-1 (sum J^T C J) A^-1 of the geometry, which is larger than the
+  // bound.
   SyntheticOptions so;
   so.count = 50;
   so.seed = 91;
@@ -258,8 +260,23 @@ TEST_CASE("Monte Carlo: the weighted estimator's corner spread matches the predi
   const Eigen::Vector4d spread_u = cornerRepeatabilityMm(unweighted, clean.probe);
   INFO("predicted (CRB) " << crb.transpose() << "\nweighted        " << spread_w.transpose()
                           << "\nunweighted      " << spread_u.transpose());
+  // First-order spreads at the truth, written out in the test support (predicted_spread.hpp,
+  // not the library's covariance code): the ML estimator weights with the true sigmas (the
+  // bound); the unweighted base-frame one has equal weights on every axis (W = I / s^2).
+  const Eigen::Isometry3d X = clean.truth->tool_T_image;
+  const Eigen::Vector4d bound_by_hand = aecal::test::predictedCornerSigmaMm(
+      clean.observations, X, sigma.vector(), sigma.vector(), clean.probe);
+  const Eigen::Vector4d unweighted_by_hand = aecal::test::predictedCornerSigmaMm(
+      clean.observations, X, Eigen::Vector3d::Ones(), sigma.vector(), clean.probe);
   for (int k = 0; k < 4; ++k) {
+    const double predicted_w = bound_by_hand[k], predicted_u = unweighted_by_hand[k];
+    INFO("corner " << k << ": bound by hand " << predicted_w << ", unweighted by hand "
+                   << predicted_u);
+    // The library's bound is this bound (two first-order formulas for one quantity).
+    CHECK(crb[k] == Approx(predicted_w).epsilon(1e-6));
+    // The sandwich exceeds the bound (Gauss-Markov); by how much is a property of the design.
+    CHECK(predicted_u > predicted_w);
     CHECK(spread_w[k] == Approx(crb[k]).epsilon(0.15));
-    CHECK(spread_u[k] > 1.15 * crb[k]);
+    CHECK(spread_u[k] == Approx(predicted_u).epsilon(0.15));
   }
 }

@@ -55,8 +55,17 @@ TEST_CASE("with the default assumed SOS the data carry the axial scale error", "
     // Where the AE truly is in the image at that (reported) pose, and what was localised.
     const Eigen::Vector3d p_true =
         (ob.base_T_tool * d.truth->tool_T_image).inverse() * d.truth->P_base;
-    // z_loc = ratio z_true within 3 samples (0.116 mm at 1540) + reported-pose effect (0.5 mm).
-    CHECK(ob.p_image.z() == Approx(ratio * p_true.z()).margin(0.116 + 0.5));
+    // z_loc = ratio z_true, up to:
+    //  - DLY rounding (0.5 sample) + 5 sigma of the 0.5-sample trigger jitter = 3 samples,
+    //    3 x 1000 x 1540 / 40e6 = 0.116 mm at the assumed SOS;
+    //  - the reported pose (one sample, RobotConfig: 0.03 mm and 0.01 deg per axis, 1 sigma)
+    //    against the true one at which the AE was heard: along image z, 0.03 mm from the
+    //    translation and 1.75e-4 rad x at most 140 mm of lever (tooltip to the deepest AE) =
+    //    0.024 mm from the rotation, together sigma = 0.039 mm; 5 sigma (a chance of 2e-5 that
+    //    any of the 40 exceeds it) is 0.19 mm, scaled by the ratio 1.04: 0.20 mm;
+    //  - the AE off the mid-plane by y <= 0.35 mm makes the flight path sqrt(z^2 + y^2), longer
+    //    by at most y^2 / (2 z) = 0.006 mm at z >= 10 mm: 0.01 mm.
+    CHECK(ob.p_image.z() == Approx(ratio * p_true.z()).margin(0.116 + 0.20 + 0.01));
   }
 }
 

@@ -2,6 +2,7 @@
 // dimension the algebra predicts; good data observable.
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -77,19 +78,27 @@ TEST_CASE("well-spread data are observable, with the numbers", "[observability]"
   CHECK(ob.verdict == "observable");
   REQUIRE(ob.singular_values.size() == 12);
   for (std::size_t j = 1; j < 12; ++j) CHECK(ob.singular_values[j] <= ob.singular_values[j - 1]);
-  CHECK(ob.condition_number ==
-        Approx(ob.singular_values.front() / ob.singular_values.back()).epsilon(1e-12));
+  // The same division of the same two doubles: bit for bit.
+  CHECK(ob.condition_number == ob.singular_values.front() / ob.singular_values.back());
   CHECK(ob.threshold == aecal::ObservabilityOptions{}.min_relative_singular_value);
   CHECK(1.0 / ob.condition_number > ob.threshold);
   CHECK(nullDimension(ob) == 0);
   CHECK_THAT(ob.message, Catch::Contains("condition number"));
   // Column scaling makes the singular values independent of units: the same data in
-  // pixels of 0.1 mm give the same values (to rounding, 1e-12 relative).
+  // pixels of 0.1 mm give the same values, to rounding. sigma_j = sqrt(lambda_j) of the
+  // column-scaled 12x12 normal matrix M = D N D (observability.hpp, ScaledNormal). The x10
+  // rounds each design entry once and each entry of N is a sum over the 3 x 30 = 90 rows, so
+  // the scaled M differs by at most ~90 eps |M|; the symmetric eigensolver's backward error
+  // adds ~12 eps |M| (n = 12). Weyl: |d lambda_j| <= 102 eps lambda_max, so
+  // |d sigma_j| <= 102 eps lambda_max / (2 sigma_j) = 51 eps sigma_max^2 / sigma_j.
   auto px = data;
   for (auto& o : px) o.p_image *= 10.0;
   const auto ob_px = aecal::assessObservability(px, true);
+  const double s_max = ob.singular_values.front();
   for (std::size_t j = 0; j < 12; ++j) {
-    CHECK(ob_px.singular_values[j] == Approx(ob.singular_values[j]).epsilon(1e-9));
+    const double tol =
+        51 * std::numeric_limits<double>::epsilon() * s_max * s_max / ob.singular_values[j];
+    CHECK(ob_px.singular_values[j] == Approx(ob.singular_values[j]).margin(tol));
   }
   CHECK_THAT(ob_px.message, Catch::Contains("scale"));
 }
