@@ -181,7 +181,7 @@ TEST_CASE("dashboard client: wrong port and refused unlock are clear errors") {
     // than a loaded machine delays a wake-up.
     const double waited_s = secondsSince(t0);
     CHECK(waited_s >= 0.3);
-    CHECK(waited_s < ur::DashboardOptions{}.timeout.count() / 1000.0);
+    CHECK(waited_s < std::chrono::duration<double>(ur::DashboardOptions{}.timeout).count());
   }
   SECTION("commands and replies") {
     ur::DashboardOptions o;
