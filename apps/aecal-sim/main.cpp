@@ -1,6 +1,7 @@
 // aecal-sim: the simulated UR5 and AE board behind the bytes of the real interfaces.
 //
-// Serves on 127.0.0.1: RTDE (default 30004), the URScript secondary interface (30002), the
+// Serves on 127.0.0.1: RTDE (default 30004), the primary and secondary client interfaces
+// (30001, 30002: robot state out, URScript in), the
 // dashboard server (29999) and, with aecal::serial_ae, the AE board on a pseudo-terminal. Prints
 // one "key=value" line per endpoint, then "ready", and runs until SIGINT/SIGTERM or --duration.
 
@@ -16,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/loopback.hpp"
 #include "aecal/sim/config.hpp"
 #include "aecal/sim/faults.hpp"
 #include "aecal/sim_servers/sim_controller.hpp"
@@ -29,6 +31,7 @@ namespace {
 struct Args {
   std::string bind = "127.0.0.1";
   int rtde_port = 30004;
+  int primary_port = 30001;
   int secondary_port = 30002;
   int dashboard_port = 29999;
   double time_scale = 1.0;
@@ -38,7 +41,9 @@ struct Args {
   double unlock_delay_s = 5.0;
   std::uint64_t seed = 1;
   std::string config_path;
+  std::string programs_dir;
   std::optional<double> protective_stop_at_s;
+  std::optional<std::uint64_t> protective_stop_in_move;
   std::optional<double> drop_rtde_at_s;
   std::optional<double> ae_unplug_at_s;
   double ae_unplug_for_s = 0.0;
@@ -82,12 +87,20 @@ int run(const Args& a) {
   copt.e_series = !a.cb3;
   copt.remote_control = !a.local_control;
   copt.unlock_delay_s = a.unlock_delay_s;
+  copt.programs_dir = a.programs_dir;
   SimController controller(loadConfig(a), copt);
   if (a.protective_stop_at_s) controller.scheduleProtectiveStop(*a.protective_stop_at_s);
+  if (a.protective_stop_in_move)
+    controller.scheduleProtectiveStopInMove(*a.protective_stop_in_move);
+  if (const auto w = aecal::nonLoopbackWarning("--bind", a.bind,
+                                               "the simulated robot (RTDE, URScript, dashboard)")) {
+    fmt::print(stderr, "aecal-sim: {}\n", *w);
+  }
 
   UrServersOptions sopt;
   sopt.bind_address = a.bind;
   sopt.rtde_port = port(a.rtde_port, "rtde-port");
+  sopt.primary_port = port(a.primary_port, "primary-port");
   sopt.secondary_port = port(a.secondary_port, "secondary-port");
   sopt.dashboard_port = port(a.dashboard_port, "dashboard-port");
   sopt.drop_rtde_at_s = a.drop_rtde_at_s;
@@ -100,8 +113,9 @@ int run(const Args& a) {
 
   fmt::print("aecal-sim: simulated UR5 ({}, RTDE up to {:.0f} Hz), time x{}, seed {}\n",
              a.cb3 ? "CB3" : "e-Series", controller.maxFrequencyHz(), a.time_scale, a.seed);
-  fmt::print("rtde_port={}\nsecondary_port={}\ndashboard_port={}\n", servers.rtdePort(),
-             servers.secondaryPort(), servers.dashboardPort());
+  fmt::print("rtde_port={}\nprimary_port={}\nsecondary_port={}\ndashboard_port={}\n",
+             servers.rtdePort(), servers.primaryPort(), servers.secondaryPort(),
+             servers.dashboardPort());
 #ifdef AECAL_SIM_HAVE_PTY_AE
   std::unique_ptr<PtyAeServer> ae;
   if (!a.no_ae) {
@@ -163,15 +177,20 @@ int main(int argc, char** argv) {
   Args a;
   CLI::App app{
       "aecal-sim: a simulated UR5 with a probe over a water tank and an Active Echo board,\n"
-      "served on the real interfaces: RTDE (protocol v1/v2), the URScript secondary interface\n"
-      "(movel, movej with a pose, stopl, def/end programs), the dashboard server, and the AE\n"
-      "board on a pseudo-terminal. Port 0 picks a free port; the chosen ports are printed as\n"
+      "served on the real interfaces: RTDE (protocol v1/v2), the primary and secondary client\n"
+      "interfaces (robot state packages; URScript programs with moves, RTDE registers, if,\n"
+      "while, threads), the dashboard server, and the AE board on a pseudo-terminal. Port 0 picks "
+      "a free port; the chosen ports are printed as\n"
       "key=value lines, then 'ready'. Times are simulated seconds since start.",
       "aecal-sim"};
   app.add_option("--bind", a.bind, "Address to listen on (keep the loopback default)")
       ->capture_default_str();
   app.add_option("--rtde-port", a.rtde_port, "RTDE port (0 = free)")->capture_default_str();
-  app.add_option("--secondary-port", a.secondary_port, "URScript secondary interface port")
+  app.add_option("--primary-port", a.primary_port,
+                 "Primary client interface port (robot state at 10 Hz, URScript in)")
+      ->capture_default_str();
+  app.add_option("--secondary-port", a.secondary_port,
+                 "Secondary client interface port (robot state at 10 Hz, URScript in)")
       ->capture_default_str();
   app.add_option("--dashboard-port", a.dashboard_port, "Dashboard server port")
       ->capture_default_str();
@@ -189,8 +208,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--seed", a.seed, "Random seed of the simulated world")->capture_default_str();
   app.add_option("--config", a.config_path, "Simulator parameters (JSON; see aecal simulate)");
+  app.add_option("--programs", a.programs_dir,
+                 "Directory of programs for the dashboard's 'load NAME.urp': it runs "
+                 "NAME.script (URScript) from here; without it every NAME.urp loads as a "
+                 "program that waits until stopped");
   app.add_option("--protective-stop-at", a.protective_stop_at_s,
-                 "Fault: protective stop at this simulated time [s]");
+                 "Fault: protective stop at this simulated time [s] (in a move or between "
+                 "moves; the first RTDE package stamped at or after it shows the stop)");
+  app.add_option("--protective-stop-in-move", a.protective_stop_in_move,
+                 "Fault: protective stop halfway through the N-th move (1 = the first program's "
+                 "move): the same move whatever the wall-clock timing")
+      ->check(CLI::PositiveNumber);
   app.add_option("--drop-rtde-at", a.drop_rtde_at_s,
                  "Fault: close every RTDE connection at this simulated time [s]");
   app.add_option("--ae-unplug-at", a.ae_unplug_at_s, "Fault: unplug the AE board at [s]");

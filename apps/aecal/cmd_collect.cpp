@@ -32,6 +32,7 @@
 #include "aecal/core/closed_form.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
+#include "aecal/core/loopback.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/protocol.hpp"
 #include "aecal/io/io.hpp"
@@ -219,6 +220,8 @@ class LiveView {
     aecal::igtl::LiveViewOptions o;
     o.host = a.igtl_host;
     o.port = *a.igtl_port;
+    if (const auto w = aecal::nonLoopbackWarning("--igtl-host", o.host, "the live view"))
+      fmt::print(stderr, "aecal collect: {}\n", *w);
     server_ = std::make_unique<aecal::igtl::LiveViewServer>(o);
     publishing_ = std::make_unique<aecal::igtl::PublishingRobot>(robot, *server_);
     robot_ = publishing_.get();

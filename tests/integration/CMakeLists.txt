@@ -5,7 +5,8 @@ if(TARGET aecal::ur AND TARGET aecal::sim_servers)
   if(integration_ur_sources)
     aecal_test(NAME integration_ur_tests SOURCES ${integration_ur_sources}
       LIBS aecal::ur aecal::sim_servers)
-    target_compile_definitions(integration_ur_tests PRIVATE ASIO_STANDALONE ASIO_NO_DEPRECATED)
+    target_compile_definitions(integration_ur_tests PRIVATE ASIO_STANDALONE ASIO_NO_DEPRECATED
+      AECAL_EXAMPLE_UR_DIR="${PROJECT_SOURCE_DIR}/examples/ur")
     if(TARGET aecal::serial_ae)
       target_link_libraries(integration_ur_tests PRIVATE aecal::serial_ae)
       target_compile_definitions(integration_ur_tests PRIVATE AECAL_HAVE_SERIAL_AE=1)

@@ -26,8 +26,9 @@ TEST_CASE("aecal-sim prints its AE pty and the serial adapter reads board lines 
     dup2(fds[1], STDOUT_FILENO);
     close(fds[0]);
     close(fds[1]);
-    execl(AECAL_SIM_EXE, AECAL_SIM_EXE, "--rtde-port", "0", "--secondary-port", "0",
-          "--dashboard-port", "0", "--duration", "30", static_cast<char*>(nullptr));
+    execl(AECAL_SIM_EXE, AECAL_SIM_EXE, "--rtde-port", "0", "--primary-port", "0",
+          "--secondary-port", "0", "--dashboard-port", "0", "--duration", "30",
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   close(fds[1]);

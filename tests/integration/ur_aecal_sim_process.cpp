@@ -4,13 +4,18 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/ur/rtde_client.hpp"
 #include "aecal/ur/ur_robot.hpp"
 
 #ifdef AECAL_SIM_EXE
@@ -24,13 +29,18 @@ struct SimProcess {
   FILE* out = nullptr;
   std::map<std::string, std::string> values;
 
-  explicit SimProcess(std::vector<std::string> args) {
+  /// `stderr_path`: where the child's stderr goes (empty: inherited).
+  explicit SimProcess(std::vector<std::string> args, const std::string& stderr_path = {}) {
     int fds[2];
     REQUIRE(pipe(fds) == 0);
     pid = fork();
     REQUIRE(pid >= 0);
     if (pid == 0) {
       dup2(fds[1], STDOUT_FILENO);
+      if (!stderr_path.empty()) {
+        const int err = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        if (err >= 0) dup2(err, STDERR_FILENO);
+      }
       close(fds[0]);
       close(fds[1]);
       std::vector<char*> argv;
@@ -52,6 +62,13 @@ struct SimProcess {
       if (eq != std::string::npos) values[l.substr(0, eq)] = l.substr(eq + 1);
     }
   }
+  /// Wait for the child to exit by itself; its exit code.
+  int wait() {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    pid = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
   ~SimProcess() {
     if (pid > 0) {
       kill(pid, SIGTERM);
@@ -67,8 +84,8 @@ struct SimProcess {
 }  // namespace
 
 TEST_CASE("aecal-sim serves the UR interfaces on the free ports it prints") {
-  SimProcess sim({"--rtde-port", "0", "--secondary-port", "0", "--dashboard-port", "0", "--no-ae",
-                  "--unlock-delay", "0", "--duration", "30"});
+  SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                  "--dashboard-port", "0", "--no-ae", "--unlock-delay", "0", "--duration", "30"});
   REQUIRE(sim.values.count("rtde_port"));
   REQUIRE(sim.values.count("secondary_port"));
   REQUIRE(sim.values.count("dashboard_port"));
@@ -88,8 +105,9 @@ TEST_CASE("aecal-sim serves the UR interfaces on the free ports it prints") {
 }
 
 TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") {
-  SimProcess sim({"--rtde-port", "0", "--secondary-port", "0", "--dashboard-port", "0", "--no-ae",
-                  "--protective-stop-at", "1.0", "--duration", "30"});
+  SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                  "--dashboard-port", "0", "--no-ae", "--protective-stop-at", "1.0", "--duration",
+                  "30"});
   aecal::ur::UrRobotOptions o;
   o.rtde_port = sim.port("rtde_port");
   o.secondary_port = sim.port("secondary_port");
@@ -99,6 +117,71 @@ TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") 
   target.translation().x() += 80.0;  // 1.7 s at 50 mm/s: still moving at t = 1 s
   CHECK_THROWS_AS(robot.moveTo(target, aecal::MoveLimits{}, 5000ms), aecal::RobotStopError);
   CHECK(robot.state() == aecal::RobotState::ProtectiveStop);
+}
+
+// With the AE board served, its frame reads ran the World ahead of the RTDE stream and the stop
+// was checked only on the RTDE path: it fired late or never (issue 17). Three runs, each must
+// show the stop first in the package stamped at the stated time (500 Hz: a 2 ms grid).
+TEST_CASE("aecal-sim --protective-stop-at fires at the stated time with the AE board served") {
+  for (int run = 0; run < 3; ++run) {
+    SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                    "--dashboard-port", "0", "--protective-stop-at", "0.7", "--duration", "30"});
+    INFO("run " << run << ", ae_pty=" << sim.values["ae_pty"]);
+    aecal::ur::RtdeClientOptions ro;
+    ro.port = sim.port("rtde_port");
+    ro.frequency_hz = 500.0;
+    aecal::ur::RtdeClient rtde(ro);
+    rtde.connect();
+    std::optional<double> last_before, first_stopped;
+    std::uint64_t seq = 0;
+    while (!first_stopped) {
+      const auto s = rtde.waitForNext(seq, 2000ms);
+      seq = s.sequence;
+      REQUIRE(s.timestamp_s);
+      REQUIRE(*s.timestamp_s < 2.0);
+      const bool stopped =
+          s.safety_status_bits &&
+          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped);
+      if (stopped) {
+        first_stopped = *s.timestamp_s;
+      } else {
+        last_before = *s.timestamp_s;
+      }
+    }
+    REQUIRE(last_before);
+    CHECK(*first_stopped == Approx(0.7).margin(1e-9));
+    CHECK(*last_before == Approx(0.698).margin(1e-9));
+  }
+}
+
+TEST_CASE("aecal-sim --bind with a non-loopback address warns on stderr, loopback does not") {
+  const auto err_path = std::filesystem::temp_directory_path() /
+                        ("aecal_sim_bind_" + std::to_string(getpid()) + ".txt");
+  const auto read = [&] {
+    std::ifstream in(err_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  {
+    // 192.0.2.1 (TEST-NET-1) is on no interface here: the warning comes first, then the bind
+    // fails, so nothing ever listens beyond loopback.
+    SimProcess sim({"--bind", "192.0.2.1", "--rtde-port", "0", "--no-ae", "--duration", "5"},
+                   err_path.string());
+    CHECK(sim.wait() == 1);
+    const std::string err = read();
+    CHECK_THAT(err, Catch::Contains("warning: --bind 192.0.2.1 is not a loopback address"));
+    CHECK_THAT(err, Catch::Contains("cannot listen on 192.0.2.1"));
+  }
+  {
+    SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                    "--dashboard-port", "0", "--no-ae", "--duration", "0.2"},
+                   err_path.string());
+    CHECK(sim.values.count("rtde_port") == 1);
+    CHECK(sim.wait() == 0);
+    CHECK(read().find("warning") == std::string::npos);
+  }
+  std::filesystem::remove(err_path);
 }
 
 #endif

@@ -27,10 +27,13 @@
 
 #include "aecal/ur/rtde_protocol.hpp"
 #include "ur_bench.hpp"
+#include "ur_rtde_peer.hpp"
 
 using namespace aecal;
 using namespace std::chrono_literals;
 namespace rtde = ur::rtde;
+using test::Be;
+using test::Peer;
 using test::UrBench;
 
 namespace {
@@ -94,39 +97,6 @@ std::string join(const std::vector<std::string>& v) {
   return s;
 }
 
-/// Big-endian bytes, written by hand (not with the library's encoder) as the client library's
-/// PackageSerializer writes them.
-struct Be {
-  std::vector<std::uint8_t> b;
-  Be& u8(std::uint8_t v) {
-    b.push_back(v);
-    return *this;
-  }
-  Be& u32(std::uint32_t v) {
-    for (int s = 24; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(v >> s));
-    return *this;
-  }
-  Be& f64(double v) {
-    const auto u = std::bit_cast<std::uint64_t>(v);
-    for (int s = 56; s >= 0; s -= 8) b.push_back(static_cast<std::uint8_t>(u >> s));
-    return *this;
-  }
-  Be& str(const std::string& s) {
-    b.insert(b.end(), s.begin(), s.end());
-    return *this;
-  }
-  /// Framed as a package: uint16 size (header included) | uint8 type | payload.
-  std::vector<std::uint8_t> package(char type) const {
-    std::vector<std::uint8_t> p;
-    const auto size = static_cast<std::uint16_t>(b.size() + 3);
-    p.push_back(static_cast<std::uint8_t>(size >> 8));
-    p.push_back(static_cast<std::uint8_t>(size & 0xFF));
-    p.push_back(static_cast<std::uint8_t>(type));
-    p.insert(p.end(), b.begin(), b.end());
-    return p;
-  }
-};
-
 /// One input data package of the client library's input recipe, as its RTDEWriter sends it.
 std::vector<std::uint8_t> urclInputPackage(std::uint8_t recipe_id, std::uint32_t slider_mask,
                                            double slider, std::uint8_t std_mask,
@@ -149,78 +119,6 @@ std::vector<std::uint8_t> urclInputPackage(std::uint8_t recipe_id, std::uint32_t
       .f64(analog)
       .package('U');
 }
-
-/// A blocking RTDE peer that sends what the client library sends and reads replies the way it
-/// does: data packages and text messages before the awaited reply are counted and skipped.
-class Peer {
- public:
-  explicit Peer(std::uint16_t port) : socket_(io_) {
-    socket_.connect({asio::ip::make_address("127.0.0.1"), port});
-  }
-  void send(const std::vector<std::uint8_t>& bytes) { asio::write(socket_, asio::buffer(bytes)); }
-  void send(rtde::PackageType type, const std::vector<std::uint8_t>& payload) {
-    send(rtde::encodePackage(type, payload));
-  }
-  /// The next package of any type (fails the test after 2 s: a loaded machine delays a reply
-  /// by tens of ms, a lost reply never comes).
-  rtde::Package next() {
-    for (;;) {
-      if (auto p = decoder_.next()) return *p;
-      std::array<std::uint8_t, 4096> buf{};
-      const std::size_t n = readSome(buf);
-      decoder_.feed(std::span<const std::uint8_t>(buf.data(), n));
-    }
-  }
-  /// The reply of `type`, skipping data packages and text messages.
-  rtde::Package reply(rtde::PackageType type) {
-    for (;;) {
-      rtde::Package p = next();
-      if (p.type == static_cast<std::uint8_t>(type)) return p;
-      if (p.type == static_cast<std::uint8_t>(rtde::PackageType::DataPackage)) {
-        ++skipped_data;
-      } else if (p.type == static_cast<std::uint8_t>(rtde::PackageType::TextMessage)) {
-        texts.push_back(rtde::parseTextMessage(p.payload, 2).message);
-      } else {
-        FAIL("unexpected package type " << int(p.type));
-      }
-    }
-  }
-  rtde::Package request(rtde::PackageType type, const std::vector<std::uint8_t>& payload) {
-    send(type, payload);
-    return reply(type);
-  }
-  /// The next data package's values for `recipe`.
-  std::vector<rtde::FieldValue> data(const rtde::Recipe& recipe) {
-    return rtde::parseDataPackage(reply(rtde::PackageType::DataPackage).payload, 2, recipe);
-  }
-
-  std::uint64_t skipped_data = 0;
-  std::vector<std::string> texts;
-
- private:
-  std::size_t readSome(std::array<std::uint8_t, 4096>& buf) {
-    std::optional<asio::error_code> result;
-    std::size_t n = 0;
-    socket_.async_read_some(asio::buffer(buf), [&](const asio::error_code& ec, std::size_t k) {
-      result = ec;
-      n = k;
-    });
-    io_.restart();
-    io_.run_for(2s);
-    if (!result) {
-      socket_.cancel();
-      io_.restart();
-      io_.run();
-      FAIL("no RTDE package from the simulator within 2 s");
-    }
-    REQUIRE_FALSE(*result);
-    return n;
-  }
-
-  asio::io_context io_;
-  asio::ip::tcp::socket socket_;
-  rtde::FrameDecoder decoder_;
-};
 
 std::vector<std::uint8_t> outputsRequest(double hz, const std::vector<std::string>& names) {
   return Be{}.f64(hz).str(join(names)).b;

@@ -1,8 +1,10 @@
 #include "aecal/sim_servers/sim_controller.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include "aecal/core/error.hpp"
 #include "aecal/core/ur_pose.hpp"
@@ -24,19 +26,68 @@ Eigen::Matrix<double, 6, 1> toVector(const std::array<double, 6>& a) {
   return v;
 }
 
-std::string trim(const std::string& s) {
-  std::size_t b = 0, e = s.size();
-  while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r')) ++b;
-  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
-  return s.substr(b, e - b);
-}
-
 }  // namespace
+
+/// The runner's view of the controller; every call comes with SimController::m_ held (the
+/// runner only runs inside advanceLocked / runProgram).
+class SimController::ScriptHost final : public urscript::Host {
+ public:
+  explicit ScriptHost(SimController& c) : c_(c) {}
+  double nowS() const override { return c_.world_->nowS(); }
+  double cycleS() const override { return 1.0 / c_.maxFrequencyHz(); }
+  void move(const MoveCommand& m) override { c_.startMoveLocked(m); }
+  bool moving() const override { return c_.world_->robot().isMoving(); }
+  double inputRegister(char kind, int i) const override {
+    const auto k = static_cast<std::size_t>(i);
+    if (kind == 'i') return c_.input_int_[k];
+    if (kind == 'f') return c_.input_double_[k];
+    return static_cast<double>((c_.input_bits_ >> k) & 1u);
+  }
+  double outputRegister(char kind, int i) const override {
+    const auto k = static_cast<std::size_t>(i);
+    if (kind == 'i') return c_.output_int_[k];
+    if (kind == 'f') return c_.output_double_[k];
+    return static_cast<double>((c_.output_bits_ >> k) & 1u);
+  }
+  void setOutputRegister(char kind, int i, double v) override {
+    const auto k = static_cast<std::size_t>(i);
+    if (kind == 'i') {
+      c_.output_int_[k] = static_cast<std::int32_t>(v);
+    } else if (kind == 'f') {
+      c_.output_double_[k] = v;
+    } else {
+      const std::uint64_t bit = std::uint64_t{1} << k;
+      c_.output_bits_ = v != 0 ? (c_.output_bits_ | bit) : (c_.output_bits_ & ~bit);
+    }
+  }
+  void setWatchdog(const std::string& variable, double hz, const std::string& action) override {
+    if (!ur::rtde::inputVariableType(variable)) {
+      throw InvalidArgument("rtde_set_watchdog: '" + variable + "' is not an RTDE input");
+    }
+    c_.watchdog_ = Watchdog{variable, action, 1.0 / hz, std::nullopt};
+  }
+  std::array<double, 6> actualTcpPose() override {
+    return toArray(toUrPose(c_.world_->robot().truePose()));
+  }
+  std::array<double, 6> targetTcpPose() override {
+    return toArray(toUrPose(c_.world_->robot().commandedPose()));
+  }
+  std::array<double, 6> actualQ() override { return c_.last_q_; }
+  std::array<double, 6> poseOfJoints(const std::array<double, 6>& q) override {
+    return toArray(toUrPose(ur5Forward(q)));
+  }
+  void textMessage(const std::string& text) override { c_.program_messages_.push_back(text); }
+
+ private:
+  SimController& c_;
+};
 
 SimController::SimController(sim::SimConfig config, SimControllerOptions options)
     : options_(options),
       world_(std::make_unique<sim::World>(std::move(config))),
-      boot_(std::chrono::steady_clock::now()) {
+      boot_(std::chrono::steady_clock::now()),
+      host_(std::make_unique<ScriptHost>(*this)),
+      runner_(*host_) {
   if (!std::isfinite(options_.time_scale) || options_.time_scale <= 0 ||
       options_.time_scale > 100) {
     throw InvalidArgument("SimControllerOptions::time_scale is " +
@@ -77,89 +128,101 @@ ControllerSnapshot SimController::snapshotAt(double t_s) {
   return snapshotLocked();
 }
 
+SimController::~SimController() = default;
+
 void SimController::advanceLocked(double t_s) {
   sim::World& w = *world_;
   sim::SimRobot& r = w.robot();
-  // Step event to event (move end, sleep end, scheduled stop) so a program's next statement
-  // starts when the previous one ends, however coarse the callers' time steps are.
-  for (int guard = 0; guard < 10000 && w.nowS() < t_s; ++guard) {
+  // Step event to event (move end, a thread's sync() or sleep, the watchdog's deadline) so a
+  // program's next statement runs when it is due, however coarse the callers' time steps are.
+  // A scheduled protective stop is a World event: it strikes at its time whoever advances the
+  // clock (the AE board's reads run the World a frame ahead of the RTDE stream).
+  for (int guard = 0; guard < 10000000 && w.nowS() < t_s; ++guard) {
     stepProgramLocked();
     const double now = w.nowS();
     double to = t_s;
-    if (protective_stop_at_s_ && *protective_stop_at_s_ > now)
-      to = std::min(to, *protective_stop_at_s_);
     if (const auto end = r.moveEndS(); end && *end > now) to = std::min(to, *end);
-    if (sleep_until_s_ > now) to = std::min(to, sleep_until_s_);
-    w.advanceS(std::max(0.0, to - now));
-    if (protective_stop_at_s_ && w.nowS() >= *protective_stop_at_s_) {
-      protective_stop_at_s_.reset();
-      protectiveStop();
+    if (const auto wake = runner_.nextWakeS(); wake && *wake > now) to = std::min(to, *wake);
+    if (watchdog_ && watchdog_->last_kick_s && runner_.running() && !runner_.paused()) {
+      const double due = *watchdog_->last_kick_s + watchdog_->period_s;
+      if (due > now) to = std::min(to, due);
     }
+    w.advanceS(std::max(0.0, to - now));
+    checkWatchdogLocked();
     if (!(to > now)) break;
   }
   stepProgramLocked();
 }
 
+void SimController::checkWatchdogLocked() {
+  if (!watchdog_ || !watchdog_->last_kick_s || !runner_.running() || runner_.paused()) return;
+  if (world_->nowS() < *watchdog_->last_kick_s + watchdog_->period_s - 1e-9) return;
+  // The RTDE client stopped updating the watched input: the controller acts as told.
+  program_messages_.push_back("RTDE watchdog: " + watchdog_->variable + " not updated for " +
+                              std::to_string(watchdog_->period_s) + " s; program " +
+                              (watchdog_->action == "STOP" ? "stopped" : "paused"));
+  if (watchdog_->action == "PAUSE") {
+    runner_.pause();
+  } else if (watchdog_->action == "STOP") {
+    runner_.stop();
+    world_->robot().stop();
+    watchdog_.reset();
+  } else {
+    watchdog_->last_kick_s = world_->nowS();  // IGNORE
+  }
+}
+
 void SimController::stepProgramLocked() {
-  if (!program_running_) return;
-  sim::World& w = *world_;
-  sim::SimRobot& r = w.robot();
-  const RobotState state = r.state();
+  if (!runner_.running()) return;
+  const RobotState state = world_->robot().state();
   if (state == RobotState::ProtectiveStop || state == RobotState::EmergencyStop ||
-      state == RobotState::Disconnected) {
-    program_.clear();
-    program_running_ = false;
+      state == RobotState::Disconnected || robot_mode_ != ur::rtde::robot_mode::kRunning) {
+    last_script_error_ = "program '" + runner_.name() +
+                         "' stopped at t = " + std::to_string(world_->nowS()) + " s: " +
+                         (state == RobotState::ProtectiveStop  ? "protective stop"
+                          : state == RobotState::EmergencyStop ? "emergency stop"
+                          : state == RobotState::Disconnected  ? "controller connection lost"
+                                                               : "the arm is not running");
+    program_messages_.push_back(*last_script_error_);
+    runner_.stop();
+    watchdog_.reset();
     return;
   }
-  if (r.isMoving() || sleep_until_s_ > w.nowS()) return;
-  while (!program_.empty()) {
-    const ScriptCommand c = program_.front();
-    program_.pop_front();
-    switch (c.kind) {
-      case ScriptCommand::Kind::Movel:
-      case ScriptCommand::Kind::Movej: {
-        const Eigen::Isometry3d target = fromUrPose(toVector(c.pose));
-        MoveLimits lim = r.defaultLimits();
-        if (c.kind == ScriptCommand::Kind::Movel) {
-          const bool pure_rotation =
-              (target.translation() - r.truePose().translation()).norm() < 1e-3;
-          if (pure_rotation) {
-            // UR reads a and v of a pure-rotation movel as rad/s^2 and rad/s.
-            if (c.v > 0) lim.angular_speed_rad_per_s = c.v;
-          } else {
-            if (c.v > 0) lim.speed_mm_per_s = c.v * 1000.0;
-            if (c.a > 0) lim.accel_mm_per_s2 = c.a * 1000.0;
-            // The orientation follows the linear profile on a UR: do not let the rotation
-            // limit stretch the move.
-            lim.angular_speed_rad_per_s = 10.0;
-          }
-        }
-        // The speed slider scales the program's time: v by s, a by s^2.
-        const double slider = std::max(speed_slider_fraction_, 0.01);
-        lim.speed_mm_per_s *= slider;
-        lim.accel_mm_per_s2 *= slider * slider;
-        lim.angular_speed_rad_per_s *= slider;
-        try {
-          r.beginMove(target, lim);
-        } catch (const Error& e) {
-          last_script_error_ = e.what();
-          program_.clear();
-          program_running_ = false;
-        }
-        return;
-      }
-      case ScriptCommand::Kind::Stopl:
-      case ScriptCommand::Kind::Stopj:
-        r.stop();
-        program_.clear();
-        program_running_ = false;
-        return;
-      case ScriptCommand::Kind::Sleep:
-        sleep_until_s_ = w.nowS() + c.t;
-        return;
+  runner_.step();
+  if (auto e = runner_.takeError()) {
+    last_script_error_ = *e;
+    program_messages_.push_back(*e);
+  }
+  if (!runner_.running()) watchdog_.reset();
+}
+
+void SimController::startMoveLocked(const MoveCommand& c) {
+  sim::SimRobot& r = world_->robot();
+  if (c.kind == MoveCommand::Kind::Stopl || c.kind == MoveCommand::Kind::Stopj) {
+    r.stop();
+    return;
+  }
+  const Eigen::Isometry3d target = fromUrPose(toVector(c.pose));
+  MoveLimits lim = r.defaultLimits();
+  if (c.kind == MoveCommand::Kind::Movel) {
+    const bool pure_rotation = (target.translation() - r.truePose().translation()).norm() < 1e-3;
+    if (pure_rotation) {
+      // UR reads a and v of a pure-rotation movel as rad/s^2 and rad/s.
+      if (c.v > 0) lim.angular_speed_rad_per_s = c.v;
+    } else {
+      if (c.v > 0) lim.speed_mm_per_s = c.v * 1000.0;
+      if (c.a > 0) lim.accel_mm_per_s2 = c.a * 1000.0;
+      // The orientation follows the linear profile on a UR: do not let the rotation limit
+      // stretch the move.
+      lim.angular_speed_rad_per_s = 10.0;
     }
   }
-  program_running_ = false;
+  // The speed slider scales the program's time: v by s, a by s^2.
+  const double slider = std::max(speed_slider_fraction_, 0.01);
+  lim.speed_mm_per_s *= slider;
+  lim.accel_mm_per_s2 *= slider * slider;
+  lim.angular_speed_rad_per_s *= slider;
+  r.beginMove(target, lim);  // throws for a refused move: the runner ends the program
 }
 
 ControllerSnapshot SimController::snapshotLocked() {
@@ -211,7 +274,12 @@ ControllerSnapshot SimController::snapshotLocked() {
     last_pose_t_s_ = s.t_s;
   }
   if (state == RobotState::ProtectiveStop) {
-    if (!protective_stop_since_s_) protective_stop_since_s_ = s.t_s;
+    if (!protective_stop_since_s_) {
+      // A scheduled stop struck at its own time, maybe before this snapshot.
+      const bool scheduled = protective_stop_at_s_ && *protective_stop_at_s_ <= s.t_s;
+      protective_stop_since_s_ = scheduled ? *protective_stop_at_s_ : s.t_s;
+      if (scheduled) protective_stop_at_s_.reset();
+    }
     s.safety_mode = ur::rtde::safety_mode::kProtectiveStop;
     s.safety_status_bits =
         ur::rtde::safety_bit::kProtectiveStopped | ur::rtde::safety_bit::kStoppedDueToSafety;
@@ -223,35 +291,85 @@ ControllerSnapshot SimController::snapshotLocked() {
   } else {
     protective_stop_since_s_.reset();
   }
-  s.runtime_state = program_running_ || r.isMoving() ? ur::rtde::runtime_state::kPlaying
-                                                     : ur::rtde::runtime_state::kStopped;
+  s.robot_mode = robot_mode_;
+  s.output_int = output_int_;
+  s.input_int = input_int_;
+  s.output_double = output_double_;
+  s.input_double = input_double_;
+  s.output_bits = output_bits_;
+  s.input_bits = input_bits_;
+  s.program_name = runner_.name();
+  s.program_paused = runner_.paused();
+  s.runtime_state = runner_.paused()                    ? ur::rtde::runtime_state::kPaused
+                    : runner_.running() || r.isMoving() ? ur::rtde::runtime_state::kPlaying
+                                                        : ur::rtde::runtime_state::kStopped;
   return s;
 }
 
 bool SimController::runProgram(const std::string& text) {
   std::lock_guard lk(m_);
   advanceLocked(simTimeAt(std::chrono::steady_clock::now()));
+  const auto reject = [&](std::string why) {
+    last_script_error_ = std::move(why);
+    program_messages_.push_back(*last_script_error_);
+    ++rejected_;
+    return false;
+  };
   if (!options_.remote_control) {
-    last_script_error_ = "program ignored: the controller is in local control";
-    ++rejected_;
-    return false;
+    return reject("program ignored: the controller is in local control");
   }
-  std::vector<ScriptCommand> commands;
+  urscript::Program program;
   try {
-    commands = parseUrScript(text);
+    program = urscript::parseProgram(text);
   } catch (const ParseError& e) {
-    last_script_error_ = e.what();
-    ++rejected_;
-    return false;
+    return reject(e.what());
+  }
+  if (robot_mode_ != ur::rtde::robot_mode::kRunning) {
+    return reject(std::string("program '") + program.name + "' not started: the robot mode is " +
+                  ur::dashboard::robotModeName(robot_mode_) +
+                  "; power on and release the brakes (dashboard 'power on', 'brake release')");
   }
   ++accepted_;
   // A new program replaces the running one, as on the secondary interface.
   sim::SimRobot& r = world_->robot();
   if (r.isMoving()) r.stop();
-  program_.assign(commands.begin(), commands.end());
-  sleep_until_s_ = -1.0;
-  program_running_ = true;
+  watchdog_.reset();
+  runner_.start(std::move(program));
   stepProgramLocked();
+  return true;
+}
+
+std::vector<std::string> SimController::takeProgramMessages() {
+  std::lock_guard lk(m_);
+  return std::exchange(program_messages_, {});
+}
+
+bool SimController::setInputRegister(std::string_view name, double value) {
+  const auto number = [&](std::string_view prefix, int first) -> std::optional<std::size_t> {
+    if (!name.starts_with(prefix)) return std::nullopt;
+    int n = -1;
+    const auto digits = name.substr(prefix.size());
+    const auto res = std::from_chars(digits.data(), digits.data() + digits.size(), n);
+    if (res.ec != std::errc() || res.ptr != digits.data() + digits.size()) return std::nullopt;
+    n -= first;
+    if (n < 0 || n > (first == 64 ? 63 : 47)) return std::nullopt;
+    return static_cast<std::size_t>(n);
+  };
+  std::lock_guard lk(m_);
+  if (const auto i = number("input_int_register_", 0)) {
+    input_int_[*i] = static_cast<std::int32_t>(value);
+  } else if (const auto d = number("input_double_register_", 0)) {
+    input_double_[*d] = value;
+  } else if (const auto b = number("input_bit_register_", 64)) {
+    const std::uint64_t bit = std::uint64_t{1} << *b;
+    input_bits_ = value != 0 ? (input_bits_ | bit) : (input_bits_ & ~bit);
+  } else {
+    return false;
+  }
+  if (watchdog_ && watchdog_->variable == name) {
+    // Kicked at the controller's current time (not wall time: the world may run ahead).
+    watchdog_->last_kick_s = std::max(world_->nowS(), simTimeAt(std::chrono::steady_clock::now()));
+  }
   return true;
 }
 
@@ -294,14 +412,34 @@ void SimController::setStandardAnalogOutput(int index, double value) {
 void SimController::protectiveStop() {
   std::lock_guard lk(m_);
   world_->robot().triggerProtectiveStop();
-  program_.clear();
-  program_running_ = false;
+  runner_.stop();
+  watchdog_.reset();
   protective_stop_since_s_ = world_->nowS();
 }
 
 void SimController::scheduleProtectiveStop(double t_s) {
+  if (!std::isfinite(t_s) || t_s < 0) {
+    throw InvalidArgument("protective stop time " + std::to_string(t_s) +
+                          " s: give a simulated time >= 0");
+  }
   std::lock_guard lk(m_);
+  // Scheduled in the World, so it strikes at t_s exactly even when another path (the AE
+  // board's frame reads) advances the clock past it; advancing here alone missed it.
+  world_->addFault(sim::Fault::byTime(sim::FaultKind::ProtectiveStop, t_s));
   protective_stop_at_s_ = t_s;
+}
+
+void SimController::scheduleProtectiveStopInMove(std::uint64_t n, double at_fraction) {
+  if (n == 0) throw InvalidArgument("protective stop move number: count moves from 1");
+  if (!(at_fraction >= 0 && at_fraction <= 1)) {
+    throw InvalidArgument("protective stop at_fraction " + std::to_string(at_fraction) +
+                          ": give a fraction of the move's duration in [0, 1]");
+  }
+  std::lock_guard lk(m_);
+  sim::Fault f =
+      sim::Fault::byCount(sim::FaultKind::ProtectiveStop, world_->robot().movesAccepted() + n - 1);
+  f.at_fraction = at_fraction;
+  world_->addFault(f);
 }
 
 std::string SimController::unlockProtectiveStop() {
@@ -318,40 +456,6 @@ std::string SimController::unlockProtectiveStop() {
     protective_stop_since_s_.reset();
   }
   return "Protective stop releasing";
-}
-
-std::string SimController::dashboardCommand(const std::string& command) {
-  const std::string cmd = trim(command);
-  if (cmd == "unlock protective stop") return unlockProtectiveStop();
-  const ControllerSnapshot s = snapshot();
-  if (cmd == "robotmode") {
-    return std::string("Robotmode: ") + ur::dashboard::robotModeName(s.robot_mode);
-  }
-  if (cmd == "safetystatus") {
-    return std::string("Safetystatus: ") + ur::dashboard::safetyModeName(s.safety_mode);
-  }
-  if (cmd == "safetymode") {
-    return std::string("Safetymode: ") + ur::dashboard::safetyModeName(s.safety_mode);
-  }
-  if (cmd == "is in remote control" && options_.e_series) {
-    return options_.remote_control ? "true" : "false";
-  }
-  if (cmd == "programState") {
-    return s.runtime_state == ur::rtde::runtime_state::kPlaying ? "PLAYING aecal_move"
-                                                                : "STOPPED <unnamed>";
-  }
-  if (cmd == "running") {
-    return s.runtime_state == ur::rtde::runtime_state::kPlaying ? "Program running: true"
-                                                                : "Program running: false";
-  }
-  if (cmd == "close safety popup") return "closing safety popup";
-  if (cmd == "PolyscopeVersion") {
-    const auto v = controllerVersion();
-    return "URSoftware " + std::to_string(v.major) + "." + std::to_string(v.minor) + "." +
-           std::to_string(v.bugfix) + "." + std::to_string(v.build) + " (aecal simulator)";
-  }
-  if (cmd == "quit") return "Disconnected";
-  return "could not understand: '" + cmd + "'";
 }
 
 }  // namespace aecal::sim_servers

@@ -8,9 +8,9 @@ namespace aecal::sim_servers {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr std::array<double, 6> kD = {89.159, 0.0, 0.0, 109.15, 94.65, 82.3};  // [mm]
-constexpr std::array<double, 6> kA = {0.0, -425.0, -392.25, 0.0, 0.0, 0.0};    // [mm]
-constexpr std::array<double, 6> kAlpha = {kPi / 2, 0.0, 0.0, kPi / 2, -kPi / 2, 0.0};
+constexpr const std::array<double, 6>& kD = kUr5DhD;  // [mm]
+constexpr const std::array<double, 6>& kA = kUr5DhA;  // [mm]
+constexpr const std::array<double, 6>& kAlpha = kUr5DhAlpha;
 
 /// One DH link: Rz(theta) Tz(d) Tx(a) Rx(alpha).
 Eigen::Isometry3d link(std::size_t i, double theta) {

@@ -1,19 +1,15 @@
+// UrServers: the RTDE server (RtdeConn) and the servers' lifetime. The primary / secondary
+// client interfaces and the dashboard server are in line_servers.cpp.
 #include "aecal/sim_servers/ur_servers.hpp"
-
-#include <asio.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <future>
-#include <map>
-#include <mutex>
-#include <set>
-#include <thread>
 
-#include "aecal/core/error.hpp"
 #include "aecal/ur/errors.hpp"
 #include "aecal/ur/rtde_protocol.hpp"
+#include "ur_servers_impl.hpp"
 
 namespace aecal::sim_servers {
 namespace rtde = ur::rtde;
@@ -36,7 +32,7 @@ rtde::FieldValue outputValue(const std::string& name, rtde::FieldType type,
   if (name == "runtime_state") return s.runtime_state;
   if (name == "robot_status_bits") {
     // bit 0 power on, bit 1 program running.
-    return std::uint32_t{1} |
+    return (s.robot_mode != rtde::robot_mode::kPowerOff ? std::uint32_t{1} : std::uint32_t{0}) |
            (s.runtime_state == rtde::runtime_state::kPlaying ? std::uint32_t{2} : std::uint32_t{0});
   }
   // No trajectory limiting in the simulator: the speed scaling is the slider alone.
@@ -46,6 +42,26 @@ rtde::FieldValue outputValue(const std::string& name, rtde::FieldType type,
   if (name == "standard_analog_output1") return s.standard_analog_output[1];
   if (name == "actual_main_voltage" || name == "actual_robot_voltage") return 48.0;
   if (name == "joint_temperatures") return std::array<double, 6>{30, 30, 30, 30, 30, 30};
+  if (name.starts_with("output_int_register_") || name.starts_with("input_int_register_")) {
+    const bool out = name[0] == 'o';
+    const auto i = static_cast<std::size_t>(std::stoi(name.substr(out ? 20 : 19)));
+    return out ? s.output_int[i] : s.input_int[i];
+  }
+  if (name.starts_with("output_double_register_") || name.starts_with("input_double_register_")) {
+    const bool out = name[0] == 'o';
+    const auto i = static_cast<std::size_t>(std::stoi(name.substr(out ? 23 : 22)));
+    return out ? s.output_double[i] : s.input_double[i];
+  }
+  if (name.starts_with("output_bit_register_") || name.starts_with("input_bit_register_")) {
+    const bool out = name[0] == 'o';
+    // Registers 64-127 are the general-purpose ones URScript's boolean registers 0-63 reach.
+    const int i = std::stoi(name.substr(out ? 20 : 19)) - 64;
+    return ((out ? s.output_bits : s.input_bits) >> i & 1u) != 0;
+  }
+  if (name == "output_bit_registers0_to_31" || name == "output_bit_registers32_to_63") {
+    return std::uint32_t{0};  // registers 0-63 belong to fieldbus adapters the simulator lacks
+  }
+  if (name == "robot_mode") return s.robot_mode;
   if (name == "joint_mode") {
     return std::array<std::int32_t, 6>{253, 253, 253, 253, 253, 253};  // JOINT_RUNNING_MODE
   }
@@ -59,52 +75,6 @@ std::string joinTokens(const std::vector<std::string>& names) {
 }
 
 }  // namespace
-
-struct RtdeConn;
-struct LineConn;
-
-struct UrServers::Impl {
-  SimController& controller;
-  UrServersOptions options;
-  asio::io_context io;
-  tcp::acceptor rtde_acceptor{io};
-  tcp::acceptor script_acceptor{io};
-  tcp::acceptor dashboard_acceptor{io};
-  std::thread thread;
-  bool stopped = false;
-
-  mutable std::mutex m;  // guards stats, input owners and the connection sets
-  RtdeServerStats stats;
-  std::map<std::string, const RtdeConn*> input_owner;
-  std::set<std::shared_ptr<RtdeConn>> rtde_conns;
-  std::set<std::shared_ptr<LineConn>> line_conns;
-  bool dropped_at_time = false;
-
-  Impl(SimController& c, UrServersOptions o) : controller(c), options(std::move(o)) {}
-
-  void listen(tcp::acceptor& a, std::uint16_t port, const char* what) {
-    asio::error_code ec;
-    const auto address = asio::ip::make_address(options.bind_address, ec);
-    if (ec) {
-      throw InvalidArgument("UrServersOptions::bind_address '" + options.bind_address +
-                            "' is not an IP address");
-    }
-    const tcp::endpoint ep(address, port);
-    a.open(ep.protocol());
-    a.set_option(tcp::acceptor::reuse_address(true));
-    a.bind(ep, ec);
-    if (ec) {
-      throw IoError(std::string("simulated UR ") + what + ": cannot listen on " +
-                    options.bind_address + ":" + std::to_string(port) + ": " + ec.message() +
-                    "; choose another port or 0 for a free one");
-    }
-    a.listen();
-  }
-
-  void acceptRtde();
-  void acceptScript();
-  void acceptDashboard();
-};
 
 /// One RTDE client connection.
 struct RtdeConn : std::enable_shared_from_this<RtdeConn> {
@@ -369,6 +339,14 @@ struct RtdeConn : std::enable_shared_from_this<RtdeConn> {
                                (u8("configurable_digital_output") << 8) |
                                ((u8("tool_digital_output") & 3u) << 16);
     if (mask != 0) c.setDigitalOutputs(mask, bits);
+    for (std::size_t i = 0; i < r.names.size(); ++i) {
+      const auto& v = values[i];
+      const double x = std::holds_alternative<std::int32_t>(v) ? std::get<std::int32_t>(v)
+                       : std::holds_alternative<double>(v)     ? std::get<double>(v)
+                       : std::holds_alternative<bool>(v)       ? (std::get<bool>(v) ? 1.0 : 0.0)
+                                                               : 0.0;
+      c.setInputRegister(r.names[i], x);  // general-purpose registers; false for other names
+    }
     const std::uint64_t analog_mask = u8("standard_analog_output_mask");
     for (int i = 0; i < 2; ++i) {
       if (!(analog_mask & (1u << i))) continue;
@@ -454,116 +432,6 @@ struct RtdeConn : std::enable_shared_from_this<RtdeConn> {
   }
 };
 
-/// A line-protocol connection: the dashboard, or the secondary interface (program text).
-struct LineConn : std::enable_shared_from_this<LineConn> {
-  enum class Kind { Dashboard, Script };
-  UrServers::Impl& srv;
-  tcp::socket socket;
-  Kind kind;
-  std::string buffer;
-  std::array<char, 4096> rx{};
-  std::deque<std::string> outq;
-  bool closed = false;
-  bool in_def = false;
-  std::string program;
-  static constexpr std::size_t kMaxBytes = 64 * 1024;
-
-  LineConn(UrServers::Impl& s, tcp::socket sock, Kind k)
-      : srv(s), socket(std::move(sock)), kind(k) {}
-
-  void begin() {
-    if (kind == Kind::Dashboard) send("Connected: Universal Robots Dashboard Server\n");
-    read();
-  }
-
-  void close() {
-    if (closed) return;
-    closed = true;
-    asio::error_code ignored;
-    socket.shutdown(tcp::socket::shutdown_both, ignored);
-    socket.close(ignored);
-    std::lock_guard lk(srv.m);
-    srv.line_conns.erase(shared_from_this());
-  }
-
-  void send(std::string text, bool close_after = false) {
-    if (closed) return;
-    outq.push_back(std::move(text));
-    if (outq.size() == 1) write(close_after);
-  }
-
-  void write(bool close_after) {
-    asio::async_write(
-        socket, asio::buffer(outq.front()),
-        [self = shared_from_this(), close_after](const asio::error_code& ec, std::size_t) {
-          if (ec) {
-            self->close();
-            return;
-          }
-          self->outq.pop_front();
-          if (close_after) {
-            self->close();
-          } else if (!self->outq.empty()) {
-            self->write(false);
-          }
-        });
-  }
-
-  void read() {
-    socket.async_read_some(
-        asio::buffer(rx), [self = shared_from_this()](const asio::error_code& ec, std::size_t n) {
-          if (ec) {
-            // End of the program text: a program without its 'end' is a compile error.
-            if (self->kind == Kind::Script && self->in_def) {
-              self->srv.controller.runProgram(self->program);  // records the parse error
-            }
-            self->close();
-            return;
-          }
-          self->buffer.append(self->rx.data(), n);
-          if (self->buffer.size() > kMaxBytes) {
-            self->close();
-            return;
-          }
-          std::size_t nl;
-          while (!self->closed && (nl = self->buffer.find('\n')) != std::string::npos) {
-            std::string line = self->buffer.substr(0, nl);
-            self->buffer.erase(0, nl + 1);
-            if (!line.empty() && line.back() == '\r') line.pop_back();
-            self->line(line);
-          }
-          if (!self->closed) self->read();
-        });
-  }
-
-  void line(const std::string& text) {
-    if (kind == Kind::Dashboard) {
-      const std::string reply = srv.controller.dashboardCommand(text);
-      send(reply + "\n", reply == "Disconnected");
-      return;
-    }
-    std::string_view t = text;
-    while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
-    if (!in_def && t.starts_with("def ")) {
-      in_def = true;
-      program = text + "\n";
-      return;
-    }
-    if (in_def) {
-      program += text + "\n";
-      std::string_view e = t;
-      while (!e.empty() && (e.back() == ' ' || e.back() == '\t')) e.remove_suffix(1);
-      if (e == "end") {
-        in_def = false;
-        srv.controller.runProgram(program);
-        program.clear();
-      }
-      return;
-    }
-    if (!t.empty()) srv.controller.runProgram(text + "\n");
-  }
-};
-
 void UrServers::Impl::acceptRtde() {
   rtde_acceptor.async_accept([this](const asio::error_code& ec, tcp::socket s) {
     if (ec) return;
@@ -580,41 +448,18 @@ void UrServers::Impl::acceptRtde() {
   });
 }
 
-void UrServers::Impl::acceptScript() {
-  script_acceptor.async_accept([this](const asio::error_code& ec, tcp::socket s) {
-    if (ec) return;
-    auto c = std::make_shared<LineConn>(*this, std::move(s), LineConn::Kind::Script);
-    {
-      std::lock_guard lk(m);
-      line_conns.insert(c);
-    }
-    c->begin();
-    acceptScript();
-  });
-}
-
-void UrServers::Impl::acceptDashboard() {
-  dashboard_acceptor.async_accept([this](const asio::error_code& ec, tcp::socket s) {
-    if (ec) return;
-    auto c = std::make_shared<LineConn>(*this, std::move(s), LineConn::Kind::Dashboard);
-    {
-      std::lock_guard lk(m);
-      line_conns.insert(c);
-    }
-    c->begin();
-    acceptDashboard();
-  });
-}
-
 UrServers::UrServers(SimController& controller, UrServersOptions options)
     : impl_(std::make_unique<Impl>(controller, std::move(options))) {
   Impl& d = *impl_;
   d.listen(d.rtde_acceptor, d.options.rtde_port, "RTDE server");
+  d.listen(d.primary_acceptor, d.options.primary_port, "primary interface");
   d.listen(d.script_acceptor, d.options.secondary_port, "secondary interface");
   d.listen(d.dashboard_acceptor, d.options.dashboard_port, "dashboard server");
   d.acceptRtde();
-  d.acceptScript();
-  d.acceptDashboard();
+  d.acceptLines(d.primary_acceptor, 1);
+  d.acceptLines(d.script_acceptor, 2);
+  d.acceptLines(d.dashboard_acceptor, 0);
+  asio::post(d.io, [&d] { d.broadcastState(); });
   d.thread = std::thread([&d] {
     auto guard = asio::make_work_guard(d.io);
     d.io.run();
@@ -629,7 +474,10 @@ void UrServers::stop() {
   d.stopped = true;
   asio::post(d.io, [&d] {
     asio::error_code ignored;
+    d.stopped_io = true;
+    d.state_timer.cancel();
     d.rtde_acceptor.close(ignored);
+    d.primary_acceptor.close(ignored);
     d.script_acceptor.close(ignored);
     d.dashboard_acceptor.close(ignored);
     std::vector<std::shared_ptr<RtdeConn>> r;
@@ -640,13 +488,16 @@ void UrServers::stop() {
       l.assign(d.line_conns.begin(), d.line_conns.end());
     }
     for (auto& c : r) c->close();
-    for (auto& c : l) c->close();
+    for (auto& c : l) closeLineConn(*c);
     d.io.stop();
   });
   if (d.thread.joinable()) d.thread.join();
 }
 
 std::uint16_t UrServers::rtdePort() const { return impl_->rtde_acceptor.local_endpoint().port(); }
+std::uint16_t UrServers::primaryPort() const {
+  return impl_->primary_acceptor.local_endpoint().port();
+}
 std::uint16_t UrServers::secondaryPort() const {
   return impl_->script_acceptor.local_endpoint().port();
 }

@@ -2,22 +2,23 @@
 /// \file
 /// The simulated UR controller behind the loopback servers: an aecal::sim::World whose
 /// simulated time follows the wall clock (real time, or scaled by `time_scale`), a URScript
-/// program runner on top of SimRobot's non-blocking motion API, and the state every interface
-/// reports (RTDE outputs, dashboard replies). Thread-safe: the servers call it from their io
-/// thread, tests from theirs.
+/// program runner (urscript_runner.hpp) on top of SimRobot's non-blocking motion API, the RTDE
+/// registers and watchdog, the arm's power state and the dashboard's program state, and the
+/// state every interface reports (RTDE outputs, robot state packages, dashboard replies).
+/// Thread-safe: the servers call it from their io thread, tests from theirs.
 
 #include <array>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aecal/sim/world.hpp"
-#include "aecal/sim_servers/urscript_subset.hpp"
+#include "aecal/sim_servers/urscript_runner.hpp"
 #include "aecal/ur/rtde_protocol.hpp"
 
 namespace aecal::sim_servers {
@@ -30,6 +31,9 @@ struct SimControllerOptions {
   /// Dashboard "is in remote control". When false the secondary interface ignores programs,
   /// as a real e-Series in local mode does.
   bool remote_control = true;
+  /// Directory the dashboard's `load NAME.urp` looks in for NAME.script (URScript text, as
+  /// PolyScope would generate it); empty: every NAME.urp loads as a program that waits.
+  std::string programs_dir;
   /// The dashboard refuses "unlock protective stop" this long after the stop [s of sim time]
   /// (5 s on a real controller).
   double unlock_delay_s = 5.0;
@@ -60,6 +64,14 @@ struct ControllerSnapshot {
   std::array<double, 2> standard_analog_output{};
   /// The World's ConnectionLoss fault is active: servers drop their clients.
   bool connection_lost = false;
+  /// RTDE general-purpose registers: `output_int_register_N`, `output_double_register_N`,
+  /// `output_bit_register_(64+N)` as bit N of output_bits; the same for the input registers.
+  std::array<std::int32_t, 48> output_int{}, input_int{};
+  std::array<double, 48> output_double{}, input_double{};
+  std::uint64_t output_bits = 0, input_bits = 0;
+  /// The running program's name ("" when none runs) and whether it is paused.
+  std::string program_name;
+  bool program_paused = false;
 };
 
 /// See file comment.
@@ -69,6 +81,7 @@ class SimController {
   SimController(sim::SimConfig config, SimControllerOptions options);
   SimController(const SimController&) = delete;
   SimController& operator=(const SimController&) = delete;
+  ~SimController();
 
   /// Advance the world to the current wall time and report its state.
   ControllerSnapshot snapshot();
@@ -79,9 +92,10 @@ class SimController {
   /// Wall-clock instant of simulated time `t_s`.
   std::chrono::steady_clock::time_point wallTimeOf(double t_s) const;
 
-  /// Run a URScript program received on the secondary interface: parse it (the subset of
-  /// urscript_subset.hpp), stop what runs, queue its statements. Returns false (and records
-  /// the reason in lastScriptError()) for a parse error or when not in remote control.
+  /// Run a URScript program received on the primary or secondary interface: parse it
+  /// (urscript_program.hpp), stop what runs, start it. Returns false (and records the reason
+  /// in lastScriptError()) for a parse error, when not in remote control or when the arm is
+  /// not running (powered off, brakes on).
   bool runProgram(const std::string& text);
   std::optional<std::string> lastScriptError() const;
   /// Programs accepted / rejected so far.
@@ -98,16 +112,31 @@ class SimController {
   void setDigitalOutputs(std::uint64_t mask, std::uint64_t values);
   /// RTDE input: standard analog output `index` (0 or 1) to `value` [0, 1] (clamped).
   void setStandardAnalogOutput(int index, double value);
+  /// RTDE input of a general-purpose register: `input_int_register_N` (value as int32),
+  /// `input_double_register_N`, `input_bit_register_(64+N)`; false for another name. Kicks the
+  /// program's rtde_set_watchdog on that name.
+  bool setInputRegister(std::string_view name, double value);
+  /// Runtime errors and textmsg() lines of programs since the last call (for the primary and
+  /// secondary interfaces' text messages).
+  std::vector<std::string> takeProgramMessages();
 
   /// Protective stop now (as if the arm collided).
   void protectiveStop();
-  /// Protective stop when simulated time reaches `t_s`.
+  /// Protective stop when simulated time reaches `t_s` (a World event: it strikes at `t_s`
+  /// exactly, in a move or between moves, whichever path advances the clock).
   void scheduleProtectiveStop(double t_s);
+  /// Protective stop during the `n`-th move (1-based) the controller starts from now on, at
+  /// `at_fraction` of its duration: the same move whatever the wall-clock timing.
+  void scheduleProtectiveStopInMove(std::uint64_t n, double at_fraction = 0.5);
   /// Dashboard reply to "unlock protective stop".
   std::string unlockProtectiveStop();
-  /// Dashboard command -> reply line (without '\n'). Unknown commands get "could not
+  /// Dashboard command -> reply line (without '\n'), with the state changes a controller
+  /// makes (sim_dashboard.cpp lists the commands). Unknown commands get "could not
   /// understand: '<cmd>'" as on a real controller.
   std::string dashboardCommand(const std::string& command);
+  /// The serial number and model the dashboard and the robot state packages report.
+  static constexpr const char* kSerialNumber = "20235500001";
+  static constexpr const char* kRobotModel = "UR5";
 
   /// Highest RTDE frequency [Hz] (500 e-Series, 125 CB3) and the URControl version reported.
   double maxFrequencyHz() const;
@@ -119,17 +148,33 @@ class SimController {
   std::recursive_mutex& worldMutex() { return m_; }
 
  private:
+  class ScriptHost;
   void advanceLocked(double t_s);
   void stepProgramLocked();
+  void checkWatchdogLocked();
+  void startMoveLocked(const MoveCommand& c);
   ControllerSnapshot snapshotLocked();
+  std::string programCommandLocked(const std::string& cmd);
+  std::string powerCommandLocked(const std::string& cmd);
 
   SimControllerOptions options_;
   std::unique_ptr<sim::World> world_;
   mutable std::recursive_mutex m_;
   std::chrono::steady_clock::time_point boot_;
-  std::deque<ScriptCommand> program_;
-  bool program_running_ = false;
-  double sleep_until_s_ = -1.0;
+  std::unique_ptr<ScriptHost> host_;
+  urscript::Runner runner_;
+  std::vector<std::string> program_messages_;
+  std::int32_t robot_mode_ = ur::rtde::robot_mode::kRunning;
+  std::string loaded_program_;  ///< dashboard `load`: its path ("" = none)
+  std::array<std::int32_t, 48> output_int_{}, input_int_{};
+  std::array<double, 48> output_double_{}, input_double_{};
+  std::uint64_t output_bits_ = 0, input_bits_ = 0;
+  struct Watchdog {
+    std::string variable, action;
+    double period_s = 1.0;
+    std::optional<double> last_kick_s;  ///< armed by the first input package that sets it
+  };
+  std::optional<Watchdog> watchdog_;
   std::optional<double> protective_stop_at_s_;
   std::optional<double> protective_stop_since_s_;
   std::optional<std::string> last_script_error_;

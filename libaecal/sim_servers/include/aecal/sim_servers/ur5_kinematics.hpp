@@ -19,6 +19,12 @@
 
 namespace aecal::sim_servers {
 
+/// UR's DH table of the UR5 (see file comment): d and a [mm], alpha [rad].
+inline constexpr std::array<double, 6> kUr5DhD = {89.159, 0.0, 0.0, 109.15, 94.65, 82.3};
+inline constexpr std::array<double, 6> kUr5DhA = {0.0, -425.0, -392.25, 0.0, 0.0, 0.0};
+inline constexpr std::array<double, 6> kUr5DhAlpha = {
+    1.5707963267948966, 0.0, 0.0, 1.5707963267948966, -1.5707963267948966, 0.0};
+
 /// Joint positions q1..q6 [rad] (base, shoulder, elbow, wrist 1-3).
 using Ur5Joints = std::array<double, 6>;
 

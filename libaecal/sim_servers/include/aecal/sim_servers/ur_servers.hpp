@@ -15,10 +15,14 @@
 ///   An input package with an unknown recipe id or the wrong size gets an error text message
 ///   and is ignored. Checked against Universal_Robots_Client_Library's RTDEClient and RTDEWriter
 ///   (tests/integration/ur_peer_conformance.cpp).
-/// - Secondary interface (30002): URScript programs of the subset in urscript_subset.hpp, either
-///   one `def ... end` program or bare statement lines. (The real interface also streams robot
-///   state packages to its clients; the simulator sends none.)
-/// - Dashboard server (29999): the greeting, then one reply line per command line.
+/// - Primary (30001) and secondary (30002) client interfaces: URScript programs in (one
+///   `def ... end` program with its nested blocks, or one bare statement line; the language in
+///   urscript_program.hpp), and out the version message on connect, then robot state packages
+///   at 10 Hz of simulated time; the primary interface also sends programs' runtime errors and
+///   textmsg() lines as text messages (bytes in primary_interface.hpp). Checked against
+///   Universal_Robots_Client_Library's PrimaryParser and PrimaryClient.
+/// - Dashboard server (29999): the greeting, then one reply line per command line (the
+///   commands and state changes in sim_dashboard.cpp).
 ///
 /// Port 0 asks the OS for a free port; the chosen ports are readable afterwards.
 
@@ -37,6 +41,7 @@ struct UrServersOptions {
   /// simulator to the network.
   std::string bind_address = "127.0.0.1";
   std::uint16_t rtde_port = 0;       ///< 0 = free port
+  std::uint16_t primary_port = 0;    ///< 0 = free port
   std::uint16_t secondary_port = 0;  ///< 0 = free port
   std::uint16_t dashboard_port = 0;  ///< 0 = free port
   /// Highest RTDE protocol version accepted (2; 1 behaves like an old controller that refuses
@@ -68,6 +73,7 @@ class UrServers {
   ~UrServers();
 
   std::uint16_t rtdePort() const;
+  std::uint16_t primaryPort() const;
   std::uint16_t secondaryPort() const;
   std::uint16_t dashboardPort() const;
 
