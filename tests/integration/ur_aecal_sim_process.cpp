@@ -14,6 +14,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <asio.hpp>
+
 #include "aecal/core/error.hpp"
 #include "aecal/ur/rtde_client.hpp"
 #include "aecal/ur/ur_robot.hpp"
@@ -119,38 +121,53 @@ TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") 
   CHECK(robot.state() == aecal::RobotState::ProtectiveStop);
 }
 
-// With the AE board served, its frame reads ran the World ahead of the RTDE stream and the stop
-// was checked only on the RTDE path: it fired late or never (issue 17). Three runs, each must
-// show the stop first in the package stamped at the stated time (500 Hz: a 2 ms grid).
+// With the AE board served, its frame reads run the World up to one frame (1/30 s) ahead of
+// the RTDE stream, and the stop was checked only on the RTDE path: it fired late or never
+// (issue 17). Now it strikes at its time in the World. Three runs, each must say so on the
+// primary interface (the controller's log: the World's time of the stop) and show it in the
+// RTDE stream no later than the package stamped T (the stream reports the World, which the
+// board keeps up to a frame, plus the server's scheduling delay, ahead of the stamps).
 TEST_CASE("aecal-sim --protective-stop-at fires at the stated time with the AE board served") {
   for (int run = 0; run < 3; ++run) {
     SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
-                    "--dashboard-port", "0", "--protective-stop-at", "0.7", "--duration", "30"});
+                    "--dashboard-port", "0", "--protective-stop-at", "1.5", "--duration", "30"});
     INFO("run " << run << ", ae_pty=" << sim.values["ae_pty"]);
+    asio::io_context io;
+    asio::ip::tcp::socket primary(io);
+    primary.connect({asio::ip::make_address("127.0.0.1"), sim.port("primary_port")});
     aecal::ur::RtdeClientOptions ro;
     ro.port = sim.port("rtde_port");
     ro.frequency_hz = 500.0;
     aecal::ur::RtdeClient rtde(ro);
     rtde.connect();
-    std::optional<double> last_before, first_stopped;
+    std::optional<double> first_stopped;
     std::uint64_t seq = 0;
     while (!first_stopped) {
       const auto s = rtde.waitForNext(seq, 2000ms);
       seq = s.sequence;
       REQUIRE(s.timestamp_s);
-      REQUIRE(*s.timestamp_s < 2.0);
-      const bool stopped =
-          s.safety_status_bits &&
-          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped);
-      if (stopped) {
+      REQUIRE(*s.timestamp_s < 3.0);
+      if (s.safety_status_bits &&
+          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped)) {
         first_stopped = *s.timestamp_s;
-      } else {
-        last_before = *s.timestamp_s;
       }
     }
-    REQUIRE(last_before);
-    CHECK(*first_stopped == Approx(0.7).margin(1e-9));
-    CHECK(*last_before == Approx(0.698).margin(1e-9));
+    CHECK(*first_stopped <= 1.5 + 1e-9);
+    // Primary-interface packages until the text message: int32 size | uint8 type 20 | uint64
+    // timestamp | int8 source | uint8 0 (text) | text.
+    std::string text;
+    for (int i = 0; i < 50 && text.empty(); ++i) {
+      std::array<std::uint8_t, 4> head{};
+      asio::read(primary, asio::buffer(head));
+      const std::size_t size = (std::size_t{head[0]} << 24) | (std::size_t{head[1]} << 16) |
+                               (std::size_t{head[2]} << 8) | head[3];
+      REQUIRE(size >= 5);
+      std::vector<std::uint8_t> rest(size - 4);
+      asio::read(primary, asio::buffer(rest));
+      if (rest[0] == 20 && rest.size() > 11 && rest[10] == 0)
+        text.assign(rest.begin() + 11, rest.end());
+    }
+    CHECK(text == "Protective stop at t = 1.500 s (scheduled fault)");
   }
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <utility>
 
@@ -279,6 +280,12 @@ ControllerSnapshot SimController::snapshotLocked() {
       const bool scheduled = protective_stop_at_s_ && *protective_stop_at_s_ <= s.t_s;
       protective_stop_since_s_ = scheduled ? *protective_stop_at_s_ : s.t_s;
       if (scheduled) protective_stop_at_s_.reset();
+      // As a controller logs it (a text message on the primary interface); the time is the
+      // World's for a scheduled stop, else when this snapshot first saw it.
+      char when[32];
+      std::snprintf(when, sizeof when, "%.3f", *protective_stop_since_s_);
+      program_messages_.push_back(std::string("Protective stop at t = ") + when + " s" +
+                                  (scheduled ? " (scheduled fault)" : ""));
     }
     s.safety_mode = ur::rtde::safety_mode::kProtectiveStop;
     s.safety_status_bits =

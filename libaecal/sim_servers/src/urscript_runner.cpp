@@ -136,13 +136,23 @@ std::optional<std::string> Runner::takeError() {
 void Runner::step() {
   if (!running() || paused_) return;
   try {
-    // Threads started during this step run in it too (index loop: the vector may grow).
-    for (std::size_t i = 0; i < threads_.size(); ++i) {
+    // The threads first, then the main program: a thread that copies RTDE registers into a
+    // variable (UR's control-loop example) feeds the main program in the same cycle. Threads
+    // the main program starts in this step run in it too (index loops: the deque may grow).
+    const auto run = [&](std::size_t i) {
       if (!runThread(threads_[i])) {
         stop();
-        return;
+        return false;
       }
-      if (!running() || paused_) return;
+      return running() && !paused_;
+    };
+    for (std::size_t i = 1; i < threads_.size(); ++i) {
+      if (!run(i)) return;
+    }
+    const std::size_t before_main = threads_.size();
+    if (!run(0)) return;
+    for (std::size_t i = before_main; i < threads_.size(); ++i) {
+      if (!run(i)) return;
     }
   } catch (const RuntimeError& e) {
     error_ = e.what;

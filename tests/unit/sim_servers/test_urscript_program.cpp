@@ -129,9 +129,9 @@ end
     host.t = k * 0.002;
     runner.step();
   }
-  // At t = 10 ms the main thread (created first, so it runs first) reads n after the counter's
-  // increments at 0, 2, 4, 6 and 8 ms: 5. Then it kills the counter.
-  CHECK(host.out_i[1] == 5);
+  // In a cycle the threads run before the main program: at t = 10 ms the main program reads n
+  // after the counter's increments at 0, 2, 4, 6, 8 and 10 ms: 6. Then it kills the counter.
+  CHECK(host.out_i[1] == 6);
   for (int k = 6; k <= 20; ++k) {
     host.t = k * 0.002;
     runner.step();

@@ -1,7 +1,8 @@
 #pragma once
 /// \file
 /// Runs a parsed URScript program (urscript_program.hpp) in simulated time, as the controller
-/// does: the main program and the threads it starts with `run` take turns; each runs until it
+/// does: the threads the main program starts with `run`, then the main program, take turns in
+/// each controller cycle; each runs until it
 /// waits (sync() for one controller cycle, a move until the arm stops, sleep), so statements in
 /// between take no time. A thread that runs 100 000 statements without waiting is an infinite
 /// loop: the program stops with a runtime error, as on a controller. The world is reached
