@@ -1,9 +1,9 @@
 // aecal-sim: the simulated UR5 and AE board behind the bytes of the real interfaces.
 //
 // Serves on 127.0.0.1: RTDE (default 30004), the primary and secondary client interfaces
-// (30001, 30002: robot state out, URScript in), the
-// dashboard server (29999) and, with aecal::serial_ae, the AE board on a pseudo-terminal. Prints
-// one "key=value" line per endpoint, then "ready", and runs until SIGINT/SIGTERM or --duration.
+// (30001, 30002: robot state out, URScript in), the dashboard server (29999) and, with
+// aecal::serial_ae, the AE board on a pseudo-terminal. Prints one "key=value" line per
+// endpoint, then "ready", and runs until SIGINT/SIGTERM or --duration.
 
 #include <csignal>
 #include <cstdio>
@@ -179,9 +179,10 @@ int main(int argc, char** argv) {
       "aecal-sim: a simulated UR5 with a probe over a water tank and an Active Echo board,\n"
       "served on the real interfaces: RTDE (protocol v1/v2), the primary and secondary client\n"
       "interfaces (robot state packages; URScript programs with moves, RTDE registers, if,\n"
-      "while, threads), the dashboard server, and the AE board on a pseudo-terminal. Port 0 picks "
-      "a free port; the chosen ports are printed as\n"
-      "key=value lines, then 'ready'. Times are simulated seconds since start.",
+      "while, threads), the dashboard server, and the AE board on a pseudo-terminal.\n"
+      "Port 0 picks a free port; the chosen ports are printed as key=value lines, then\n"
+      "'ready'. Times are simulated seconds since start. A --bind outside 127.0.0.0/8 and ::1\n"
+      "warns: nothing here authenticates anyone (docs/hardware.md).",
       "aecal-sim"};
   app.add_option("--bind", a.bind, "Address to listen on (keep the loopback default)")
       ->capture_default_str();
@@ -202,7 +203,7 @@ int main(int argc, char** argv) {
                  "fall back)")
       ->capture_default_str();
   app.add_flag("--local-control", a.local_control,
-               "Not in remote control: programs on the secondary interface are ignored");
+               "Not in remote control: programs on the client interfaces are ignored");
   app.add_option("--unlock-delay", a.unlock_delay_s,
                  "Seconds after a protective stop before 'unlock protective stop' succeeds")
       ->capture_default_str();
