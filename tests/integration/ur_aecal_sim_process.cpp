@@ -4,13 +4,20 @@
 
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <asio.hpp>
+
 #include "aecal/core/error.hpp"
+#include "aecal/ur/rtde_client.hpp"
 #include "aecal/ur/ur_robot.hpp"
 
 #ifdef AECAL_SIM_EXE
@@ -24,13 +31,18 @@ struct SimProcess {
   FILE* out = nullptr;
   std::map<std::string, std::string> values;
 
-  explicit SimProcess(std::vector<std::string> args) {
+  /// `stderr_path`: where the child's stderr goes (empty: inherited).
+  explicit SimProcess(std::vector<std::string> args, const std::string& stderr_path = {}) {
     int fds[2];
     REQUIRE(pipe(fds) == 0);
     pid = fork();
     REQUIRE(pid >= 0);
     if (pid == 0) {
       dup2(fds[1], STDOUT_FILENO);
+      if (!stderr_path.empty()) {
+        const int err = open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        if (err >= 0) dup2(err, STDERR_FILENO);
+      }
       close(fds[0]);
       close(fds[1]);
       std::vector<char*> argv;
@@ -52,6 +64,13 @@ struct SimProcess {
       if (eq != std::string::npos) values[l.substr(0, eq)] = l.substr(eq + 1);
     }
   }
+  /// Wait for the child to exit by itself; its exit code.
+  int wait() {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    pid = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
   ~SimProcess() {
     if (pid > 0) {
       kill(pid, SIGTERM);
@@ -67,8 +86,8 @@ struct SimProcess {
 }  // namespace
 
 TEST_CASE("aecal-sim serves the UR interfaces on the free ports it prints") {
-  SimProcess sim({"--rtde-port", "0", "--secondary-port", "0", "--dashboard-port", "0", "--no-ae",
-                  "--unlock-delay", "0", "--duration", "30"});
+  SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                  "--dashboard-port", "0", "--no-ae", "--unlock-delay", "0", "--duration", "30"});
   REQUIRE(sim.values.count("rtde_port"));
   REQUIRE(sim.values.count("secondary_port"));
   REQUIRE(sim.values.count("dashboard_port"));
@@ -88,8 +107,9 @@ TEST_CASE("aecal-sim serves the UR interfaces on the free ports it prints") {
 }
 
 TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") {
-  SimProcess sim({"--rtde-port", "0", "--secondary-port", "0", "--dashboard-port", "0", "--no-ae",
-                  "--protective-stop-at", "1.0", "--duration", "30"});
+  SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                  "--dashboard-port", "0", "--no-ae", "--protective-stop-at", "1.0", "--duration",
+                  "30"});
   aecal::ur::UrRobotOptions o;
   o.rtde_port = sim.port("rtde_port");
   o.secondary_port = sim.port("secondary_port");
@@ -99,6 +119,86 @@ TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") 
   target.translation().x() += 80.0;  // 1.7 s at 50 mm/s: still moving at t = 1 s
   CHECK_THROWS_AS(robot.moveTo(target, aecal::MoveLimits{}, 5000ms), aecal::RobotStopError);
   CHECK(robot.state() == aecal::RobotState::ProtectiveStop);
+}
+
+// With the AE board served, its frame reads run the World up to one frame (1/30 s) ahead of
+// the RTDE stream, and the stop was checked only on the RTDE path: it fired late or never
+// (issue 17). Now it strikes at its time in the World. Three runs, each must say so on the
+// primary interface (the controller's log: the World's time of the stop) and show it in the
+// RTDE stream no later than the package stamped T (the stream reports the World, which the
+// board keeps up to a frame, plus the server's scheduling delay, ahead of the stamps).
+TEST_CASE("aecal-sim --protective-stop-at fires at the stated time with the AE board served") {
+  for (int run = 0; run < 3; ++run) {
+    SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                    "--dashboard-port", "0", "--protective-stop-at", "1.5", "--duration", "30"});
+    INFO("run " << run << ", ae_pty=" << sim.values["ae_pty"]);
+    asio::io_context io;
+    asio::ip::tcp::socket primary(io);
+    primary.connect({asio::ip::make_address("127.0.0.1"), sim.port("primary_port")});
+    aecal::ur::RtdeClientOptions ro;
+    ro.port = sim.port("rtde_port");
+    ro.frequency_hz = 500.0;
+    aecal::ur::RtdeClient rtde(ro);
+    rtde.connect();
+    std::optional<double> first_stopped;
+    std::uint64_t seq = 0;
+    while (!first_stopped) {
+      const auto s = rtde.waitForNext(seq, 2000ms);
+      seq = s.sequence;
+      REQUIRE(s.timestamp_s);
+      REQUIRE(*s.timestamp_s < 3.0);
+      if (s.safety_status_bits &&
+          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped)) {
+        first_stopped = *s.timestamp_s;
+      }
+    }
+    CHECK(*first_stopped <= 1.5 + 1e-9);
+    // Primary-interface packages until the text message: int32 size | uint8 type 20 | uint64
+    // timestamp | int8 source | uint8 0 (text) | text.
+    std::string text;
+    for (int i = 0; i < 50 && text.empty(); ++i) {
+      std::array<std::uint8_t, 4> head{};
+      asio::read(primary, asio::buffer(head));
+      const std::size_t size = (std::size_t{head[0]} << 24) | (std::size_t{head[1]} << 16) |
+                               (std::size_t{head[2]} << 8) | head[3];
+      REQUIRE(size >= 5);
+      std::vector<std::uint8_t> rest(size - 4);
+      asio::read(primary, asio::buffer(rest));
+      if (rest[0] == 20 && rest.size() > 11 && rest[10] == 0)
+        text.assign(rest.begin() + 11, rest.end());
+    }
+    CHECK(text == "Protective stop at t = 1.500 s (scheduled fault)");
+  }
+}
+
+TEST_CASE("aecal-sim --bind with a non-loopback address warns on stderr, loopback does not") {
+  const auto err_path = std::filesystem::temp_directory_path() /
+                        ("aecal_sim_bind_" + std::to_string(getpid()) + ".txt");
+  const auto read = [&] {
+    std::ifstream in(err_path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  {
+    // 192.0.2.1 (TEST-NET-1) is on no interface here: the warning comes first, then the bind
+    // fails, so nothing ever listens beyond loopback.
+    SimProcess sim({"--bind", "192.0.2.1", "--rtde-port", "0", "--no-ae", "--duration", "5"},
+                   err_path.string());
+    CHECK(sim.wait() == 1);
+    const std::string err = read();
+    CHECK_THAT(err, Catch::Contains("warning: --bind 192.0.2.1 is not a loopback address"));
+    CHECK_THAT(err, Catch::Contains("cannot listen on 192.0.2.1"));
+  }
+  {
+    SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
+                    "--dashboard-port", "0", "--no-ae", "--duration", "0.2"},
+                   err_path.string());
+    CHECK(sim.values.count("rtde_port") == 1);
+    CHECK(sim.wait() == 0);
+    CHECK(read().find("warning") == std::string::npos);
+  }
+  std::filesystem::remove(err_path);
 }
 
 #endif
