@@ -151,6 +151,8 @@ struct Collector::Impl {
   std::deque<double> misses_mm;  ///< recent |found - expected| along the search axis
   std::vector<std::pair<double, double>> sigma_at_depth;  ///< fitted (depth, beam sigma) [mm]
   std::size_t fixed_targets = 0;  ///< targets of the protocol itself (before any were chosen)
+  std::vector<int> skipped;        ///< targets given up on (the journal's "skip" lines)
+  std::optional<std::size_t> current_target;  ///< the target being collected
   std::string stop_reason;        ///< the target source's reason to finish
 
   // Per run() call.
@@ -545,39 +547,14 @@ struct Collector::Impl {
   /// ones in the order they were chosen. Depends on the protocol only, so a resumed run
   /// computes the same order.
   std::vector<std::size_t> visitOrder() const {
-    std::vector<std::size_t> order;
-    const std::size_t n = std::min(fixed_targets, protocol.targets.size());
-    if (!opt.reorder_targets) {
-      for (std::size_t k = 0; k < n; ++k) order.push_back(k);
-    } else {
-      std::vector<bool> used(n, false);
-      Eigen::Matrix3d R_last = Eigen::Matrix3d::Identity();
-      auto rotationOf = [&](std::size_t k) {
-        const Eigen::Vector3d w = protocol.targets[k].rotation_rad;
-        return w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix()
-                            : Eigen::Matrix3d::Identity();
-      };
-      for (std::size_t step = 0; step < n; ++step) {
-        std::size_t best = n;
-        double best_angle = 0;
-        for (std::size_t k = 0; k < n; ++k) {
-          if (used[k]) continue;
-          const double a = Eigen::AngleAxisd(R_last.transpose() * rotationOf(k)).angle();
-          if (best == n || a < best_angle - 1e-9) {
-            best = k;
-            best_angle = a;
-          }
-        }
-        used[best] = true;
-        order.push_back(best);
-        R_last = rotationOf(best);
-      }
-    }
-    for (std::size_t k = n; k < protocol.targets.size(); ++k) order.push_back(k);
+    std::vector<std::size_t> order =
+        protocolVisitOrder(protocol, fixed_targets, opt.reorder_targets);
+    for (std::size_t k = order.size(); k < protocol.targets.size(); ++k) order.push_back(k);
     return order;
   }
 
   void collectTarget(std::size_t k) {
+    current_target = k;
     const ProtocolTarget& target = protocol.targets[k];
     progress.k = recorded.size() + 1;
     progress.label = target.label;
@@ -615,6 +592,7 @@ struct Collector::Impl {
     if (sr.outcome.fitted_sigma_mm > 0)
       sigma_at_depth.emplace_back(depth, sr.outcome.fitted_sigma_mm);
     if (misses_mm.size() > 3) misses_mm.pop_front();
+    current_target.reset();
     report(Phase::Recording, sr.outcome.tc_best);
     updateEstimate();
   }
@@ -651,6 +629,7 @@ Collector::Collector(Robot& robot, AeSensor& ae, Clock& clock, const JournalCont
                                    std::move(options), journal)) {
   Impl& s = *impl_;
   s.recorded = contents.observations;
+  s.skipped = contents.skipped;
   // The header's protocol is the fixed part; targets chosen during the run follow it.
   if (contents.header.contains("protocol"))
     s.fixed_targets =
@@ -672,7 +651,8 @@ CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressF
   try {
     if (!s.have_origin) s.alignOrigin();
     for (const std::size_t k : s.visitOrder()) {
-      bool done = false;
+      bool done = std::find(s.skipped.begin(), s.skipped.end(), static_cast<int>(k)) !=
+                  s.skipped.end();
       for (const auto& r : s.recorded)
         if (r.target == static_cast<int>(k)) done = true;
       if (!done) s.collectTarget(k);
@@ -683,6 +663,7 @@ CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressF
     rep.message =
         fmt::format("recorded {} of {} observations", s.recorded.size(), s.protocol.targets.size());
     if (!s.stop_reason.empty()) rep.message += " (" + s.stop_reason + ")";
+    if (!s.skipped.empty()) rep.message += fmt::format(" ({} skipped)", s.skipped.size());
   } catch (const Pause& p) {
     s.robot.stop();
     rep.status = p.status;
@@ -695,6 +676,8 @@ CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressF
   rep.total = s.protocol.targets.size();
   rep.estimate = s.estimate;
   rep.stop_reason = s.stop_reason;
+  rep.paused_target = rep.status == Status::Completed ? std::nullopt : s.current_target;
+  rep.skipped = s.skipped.size();
   s.progress_fn = nullptr;
   s.stop_flag = nullptr;
   return rep;

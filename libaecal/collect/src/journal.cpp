@@ -1,6 +1,8 @@
 #include "aecal/collect/journal.hpp"
 
 #include <fcntl.h>
+#include <stdio.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/tag.hpp"
 
 namespace aecal::collect {
 namespace {
@@ -162,6 +165,64 @@ JournalObservation observationFromJson(const json& j) {
   return o;
 }
 
+/// A protocol label becomes the observation's tag; refuse one the data set could not hold
+/// before anything is recorded (not at the end of the run, when every resume would fail).
+void checkLabel(const std::string& label, const std::string& where) {
+  if (label.empty()) return;
+  if (const std::string why = tagProblem(label); !why.empty())
+    throw InvalidArgument(fmt::format("{} label: {}", where, why));
+}
+
+/// Creates `path` holding `first_line`, or fails if it exists: the line goes to a new temporary
+/// file in the same directory (mkstemp), is fsynced, and the file is then given its name with
+/// renameat2(RENAME_NOREPLACE), or link(2) where that is not supported: neither replaces an
+/// existing file. A run killed at any instant leaves no journal or one with its header, never
+/// an empty one (at worst a stray `<name>.tmp-XXXXXX`). Returns a descriptor open for appending.
+int createWithFirstLine(const std::filesystem::path& path, const std::string& first_line) {
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  std::string tmp = (dir / (path.filename().string() + ".tmp-XXXXXX")).string();
+  const int fd = ::mkstemp(tmp.data());
+  if (fd < 0) {
+    const int err = errno;
+    throw IoError(fmt::format("cannot create journal '{}': cannot create a file in '{}': {}",
+                              path.string(), dir.string(), std::strerror(err)));
+  }
+  auto fail = [&](const std::string& what, int err) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw IoError(fmt::format("cannot create journal '{}': {}: {}{}", path.string(), what,
+                              std::strerror(err),
+                              err == EEXIST ? " (a previous run's journal: continue it with "
+                                              "--resume, or choose another --journal file)"
+                                            : ""));
+  };
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  (void)::fchmod(fd, 0644 & ~mask);
+  (void)::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  std::size_t done = 0;
+  while (done < first_line.size()) {
+    const ssize_t n = ::write(fd, first_line.data() + done, first_line.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) fail("write", errno);
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) fail("fsync", errno);
+  if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, path.c_str(), RENAME_NOREPLACE) != 0) {
+    const int err = errno;
+    if (err != EINVAL && err != ENOSYS && err != ENOTSUP) fail("rename", err);
+    if (::link(tmp.c_str(), path.c_str()) != 0) fail("link", errno);
+    ::unlink(tmp.c_str());
+  }
+  if (::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_APPEND) != 0) fail("fcntl", errno);
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    (void)::fsync(dfd);  // the new name is durable too
+    ::close(dfd);
+  }
+  return fd;
+}
+
 int openOrThrow(const std::filesystem::path& path, int flags) {
   const int fd = ::open(path.c_str(), flags | O_CLOEXEC, 0644);
   if (fd < 0) {
@@ -199,6 +260,10 @@ Eigen::Isometry3d poseFromJson(const json& j, const std::string& what) {
   return T;
 }
 
+bool JournalContents::isSkipped(int k) const {
+  return std::find(skipped.begin(), skipped.end(), k) != skipped.end();
+}
+
 bool JournalContents::hasTarget(int k) const {
   for (const auto& o : observations)
     if (o.target == k) return true;
@@ -208,16 +273,19 @@ bool JournalContents::hasTarget(int k) const {
 JournalWriter JournalWriter::create(const std::filesystem::path& path, const Protocol& protocol,
                                     const Teach& teach, const ProbeGeometry& probe,
                                     const std::string& strategy, const json& context) {
-  JournalWriter w(path, openOrThrow(path, O_WRONLY | O_CREAT | O_EXCL | O_APPEND));
-  w.writeLine({{"type", "header"},
-               {"format", "aecal-journal"},
-               {"version", kJournalVersion},
-               {"protocol", protocolToJsonRad(protocol)},
-               {"teach", teachToJson(teach)},
-               {"probe", probeToJson(probe)},
-               {"strategy", strategy},
-               {"context", context}});
-  return w;
+  for (std::size_t k = 0; k < protocol.targets.size(); ++k)
+    checkLabel(protocol.targets[k].label, fmt::format("protocol target {}", k + 1));
+  if (!context.is_object() && !context.is_null())
+    throw InvalidArgument("journal context must be a JSON object");
+  const json header = {{"type", "header"},
+                       {"format", "aecal-journal"},
+                       {"version", kJournalVersion},
+                       {"protocol", protocolToJsonRad(protocol)},
+                       {"teach", teachToJson(teach)},
+                       {"probe", probeToJson(probe)},
+                       {"strategy", strategy},
+                       {"context", context.is_null() ? json::object() : context}};
+  return JournalWriter(path, createWithFirstLine(path, header.dump() + "\n"));
 }
 
 JournalWriter JournalWriter::resume(const std::filesystem::path& path,
@@ -302,6 +370,7 @@ void JournalWriter::writePause(const std::string& status, const std::string& mes
 }
 
 void JournalWriter::writeTarget(std::size_t index, const ProtocolTarget& target, double time_s) {
+  checkLabel(target.label, fmt::format("target {}", index + 1));
   writeLine({{"type", "target"},
              {"index", index},
              {"rotation_rad", vecToJson(target.rotation_rad)},
@@ -312,6 +381,10 @@ void JournalWriter::writeTarget(std::size_t index, const ProtocolTarget& target,
 
 void JournalWriter::writeUndo(int target, double time_s) {
   writeLine({{"type", "undo"}, {"target", target}, {"time_s", time_s}});
+}
+
+void JournalWriter::writeSkip(int target, const std::string& reason, double time_s) {
+  writeLine({{"type", "skip"}, {"target", target}, {"reason", reason}, {"time_s", time_s}});
 }
 
 void JournalWriter::writeEnd(double time_s) { writeLine({{"type", "end"}, {"time_s", time_s}}); }
@@ -361,10 +434,21 @@ JournalContents readJournal(const std::filesystem::path& path) {
         c.probe = probeFromJson(j.at("probe"));
         c.strategy = j.at("strategy").get<std::string>();
         c.context = j.value("context", json::object());
+        if (c.context.is_null()) c.context = json::object();
+        if (!c.context.is_object())
+          throw InvalidArgument(fmt::format(
+              "the header's \"context\" is {}, not an object (aecal writes an object: the "
+              "world, devices and simulator config); restore it, or start a new collection",
+              c.context.type_name()));
+        for (std::size_t k = 0; k < c.protocol.targets.size(); ++k)
+          checkLabel(c.protocol.targets[k].label, fmt::format("protocol target {}", k + 1));
       } else if (type == "origin") {
         c.origin = observationFromJson(j);
       } else if (type == "observation") {
         JournalObservation o = observationFromJson(j);
+        for (const std::string& tag : o.observation.tags)
+          if (const std::string why = tagProblem(tag); !why.empty())
+            throw InvalidArgument("observation " + why);
         if (o.target < 0 || o.target >= static_cast<int>(c.protocol.targets.size()))
           throw InvalidArgument(fmt::format("target {} is not in the protocol (0..{})", o.target,
                                             c.protocol.targets.size() - 1));
@@ -380,6 +464,7 @@ JournalContents readJournal(const std::filesystem::path& path) {
         pt.rotation_rad = vecFromJson<3>(j.at("rotation_rad"), "target.rotation_rad");
         pt.ae_xz_mm = vecFromJson<2>(j.at("ae_xz_mm"), "target.ae_xz_mm");
         pt.label = j.value("label", "");
+        checkLabel(pt.label, fmt::format("target {}", index + 1));
         c.protocol.targets.push_back(pt);
       } else if (type == "undo") {
         const int target = j.at("target").get<int>();
@@ -389,6 +474,12 @@ JournalContents readJournal(const std::filesystem::path& path) {
         if (it == c.observations.end())
           throw InvalidArgument(fmt::format("undo of target {}, which has no observation", target));
         c.observations.erase(it);
+      } else if (type == "skip") {
+        const int target = j.at("target").get<int>();
+        if (target < 0 || target >= static_cast<int>(c.protocol.targets.size()))
+          throw InvalidArgument(fmt::format("skip of target {}, which is not in the protocol",
+                                            target));
+        if (!c.isSkipped(target)) c.skipped.push_back(target);
       } else if (type == "end") {
         c.ended = true;
       } else if (type != "estimate" && type != "pause") {
@@ -397,12 +488,23 @@ JournalContents readJournal(const std::filesystem::path& path) {
     } catch (const ParseError&) {
       throw;
     } catch (const std::exception& e) {
-      throw ParseError(path.string(), line_no, 0, e.what());
+      throw ParseError(path.string(), line_no, 0,
+                       std::string(e.what()) +
+                           "; aecal did not write this line so (edited or damaged): restore it, "
+                           "or start a new collection with another --journal (docs/collect.md "
+                           "'Journal and resume')");
     }
     c.valid_bytes = nl + 1;
     pos = nl + 1;
   }
-  if (c.header.is_null()) throw ParseError(path.string(), 1, 0, "empty journal: no header line");
+  if (c.header.is_null())
+    throw ParseError(path.string(), 1, 0,
+                     text.empty() ? "the journal is empty (0 bytes): the run that created it "
+                                    "stopped before writing its header (older versions of "
+                                    "aecal could leave this), so nothing was recorded; delete "
+                                    "it and start the collection again"
+                                  : "the journal has no complete header line, so nothing was "
+                                    "recorded in it; delete it and start the collection again");
   return c;
 }
 

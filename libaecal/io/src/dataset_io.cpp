@@ -1,8 +1,11 @@
 // Format dispatch by extension and data-set checksums.
+#include <future>
+
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
 #include "aecal/io/dataset_io.hpp"
+#include "aecal/io/output.hpp"
 #include "aecal/io/sha256.hpp"
 #include "detail.hpp"
 
@@ -16,12 +19,7 @@ namespace {
 enum class Format { Csv, Json };
 
 Format formatOf(const std::filesystem::path& path) {
-  const std::string ext = path.extension().string();
-  if (ext == ".csv" || ext == ".CSV") return Format::Csv;
-  if (ext == ".json" || ext == ".JSON") return Format::Json;
-  throw InvalidArgument(fmt::format(
-      "data set '{}': unknown extension '{}'; use .csv (CSV + .meta.json sidecar) or .json",
-      path.string(), ext));
+  return datasetFiles(path).size() == 2 ? Format::Csv : Format::Json;
 }
 }  // namespace
 
@@ -51,6 +49,36 @@ std::string datasetSha256(const std::filesystem::path& path) {
                        sidecar.filename().string(), sha256File(sidecar));
   }
   return fmt::format("{}:{}", path.filename().string(), sha256File(path));
+}
+
+ChecksummedDataset readDatasetChecksummed(const std::filesystem::path& path) {
+  const std::vector<std::filesystem::path> files = datasetFiles(path);
+  if (files.size() == 2) {
+    std::error_code ec;
+    // readDatasetCsv's message for a missing sidecar says how to write one.
+    if (!std::filesystem::exists(files[1], ec)) return {readDataset(path), {}};
+  }
+  std::vector<std::string> texts;
+  texts.push_back(detail::readTextFile(files[0], "data set"));
+  if (files.size() == 2) texts.push_back(detail::readTextFile(files[1], "data-set sidecar"));
+  // The texts are not modified until the hash is joined.
+  std::future<std::string> sha = std::async(std::launch::async, [&files, &texts] {
+    std::string s;
+    for (std::size_t i = 0; i < files.size(); ++i)
+      s += fmt::format("{}{}:{}", i ? ", " : "", files[i].filename().string(), sha256Hex(texts[i]));
+    return s;
+  });
+  ChecksummedDataset out;
+  try {
+    out.dataset = files.size() == 2
+                      ? parseDatasetCsv(texts[0], texts[1], files[0].string(), files[1].string())
+                      : parseDatasetJson(texts[0], files[0].string());
+  } catch (...) {
+    sha.wait();
+    throw;
+  }
+  out.sha256 = sha.get();
+  return out;
 }
 
 }  // namespace aecal::io

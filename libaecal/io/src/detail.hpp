@@ -62,8 +62,8 @@ std::string prettyJson(const ojson& v);
 /// Whole file as bytes; IoError naming `what` and the path when it cannot be opened/read.
 std::string readTextFile(const std::filesystem::path& path, std::string_view what);
 
-/// Writes `text` to `path` through a temporary file in the same directory and a rename, so a
-/// reader never sees half a file. IoError naming the path on failure.
+/// Writes `text` to `path` by the output policy (aecal/io/output.hpp: a temporary file and a
+/// rename for regular files, special files written directly). IoError naming the path.
 void writeTextFile(const std::filesystem::path& path, std::string_view text);
 
 /// 1-based (line, column) of byte `offset` in `text`; column counts bytes.

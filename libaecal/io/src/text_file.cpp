@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/tag.hpp"
+#include "aecal/io/output.hpp"
 #include "detail.hpp"
 
 namespace aecal::io::detail {
@@ -25,24 +27,7 @@ std::string readTextFile(const std::filesystem::path& path, std::string_view wha
 }
 
 void writeTextFile(const std::filesystem::path& path, std::string_view text) {
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw IoError(fmt::format("cannot write '{}': {} (does the directory exist?)", tmp.string(),
-                                std::strerror(errno)));
-    }
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) throw IoError(fmt::format("cannot write '{}' (disk full?)", tmp.string()));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(fmt::format("cannot replace '{}': {}", path.string(), ec.message()));
-  }
+  writeOutputFile(path, text);  // the one output policy (aecal/io/output.hpp)
 }
 
 std::pair<std::size_t, std::size_t> lineColumn(std::string_view text, std::size_t offset) {
@@ -80,60 +65,9 @@ std::string rotationProblem(const Eigen::Matrix3d& R) {
   return {};
 }
 
-bool isValidUtf8(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    std::size_t n = 0;
-    std::uint32_t cp = 0;
-    if (c < 0x80) {
-      ++i;
-      continue;
-    } else if ((c & 0xE0) == 0xC0) {
-      n = 1;
-      cp = c & 0x1F;
-    } else if ((c & 0xF0) == 0xE0) {
-      n = 2;
-      cp = c & 0x0F;
-    } else if ((c & 0xF8) == 0xF0) {
-      n = 3;
-      cp = c & 0x07;
-    } else {
-      return false;
-    }
-    for (std::size_t k = 1; k <= n; ++k) {
-      if (i + k >= s.size()) return false;
-      const auto cc = static_cast<unsigned char>(s[i + k]);
-      if ((cc & 0xC0) != 0x80) return false;
-      cp = (cp << 6) | (cc & 0x3F);
-    }
-    // Overlong forms, surrogates and values past U+10FFFF are not UTF-8.
-    static constexpr std::uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
-    if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
-    i += n + 1;
-  }
-  return true;
-}
+bool isValidUtf8(std::string_view s) { return aecal::isValidUtf8(s); }
 
-std::string tagProblem(const std::string& tag) {
-  if (tag.empty()) return "a tag may not be empty";
-  if (!isValidUtf8(tag)) return "a tag must be valid UTF-8";
-  for (char ch : tag) {
-    if (ch == ',' || ch == ';' || ch == '"' || ch == '\n' || ch == '\r') {
-      return fmt::format(
-          "tag '{}' contains '{}'; tags may not contain ',', ';', '\"' or "
-          "line breaks",
-          tag,
-          ch == '\n'   ? "\\n"
-          : ch == '\r' ? "\\r"
-                       : std::string(1, ch));
-    }
-  }
-  if (tag.front() == ' ' || tag.back() == ' ') {
-    return fmt::format("tag '{}' starts or ends with a space", tag);
-  }
-  return {};
-}
+std::string tagProblem(const std::string& tag) { return aecal::tagProblem(tag); }
 
 std::string unitName(PointUnit unit) { return unit == PointUnit::Pixel ? "px" : "mm"; }
 

@@ -176,6 +176,10 @@ struct CollectReport {
   std::size_t total = 0;
   std::optional<CalibrationResult> estimate;  ///< latest online estimate, if any
   std::string stop_reason;  ///< the target source's reason to finish, if it had one
+  /// The protocol index of the target being collected when the run paused (none: the origin
+  /// or between targets); `aecal collect --resume J --skip-target N` names it as N = index + 1.
+  std::optional<std::size_t> paused_target;
+  std::size_t skipped = 0;  ///< targets given up on ("skip" lines of the journal)
 };
 
 /// Initial X from the taught poses (MATH.md): image x along Px - O, y along Py - O made

@@ -14,6 +14,7 @@
 ///   pause        why the run stopped and what to do (informational)
 ///   target       a target chosen during the run, appended to the protocol
 ///   undo         an observation withdrawn (its target may be recorded again)
+///   skip         a target the run gives up on (`aecal collect --resume J --skip-target N`)
 ///   end          the protocol is complete
 /// Poses are 16 numbers, row-major 4x4, mm. Rotations in the protocol are radians.
 
@@ -66,6 +67,7 @@ struct JournalContents {
   nlohmann::json context;  ///< caller's opaque data (e.g. the simulator config and seed)
   std::optional<JournalObservation> origin;
   std::vector<JournalObservation> observations;  ///< in journal order
+  std::vector<int> skipped;                      ///< targets given up on ("skip" lines)
   bool ended = false;
   /// Byte length of the complete lines; a torn last line (a crash mid-write) lies beyond it
   /// and is dropped, with `warning` saying so.
@@ -74,13 +76,17 @@ struct JournalContents {
 
   /// True if target `k` already has an observation.
   bool hasTarget(int k) const;
+  /// True if target `k` was given up on (a "skip" line).
+  bool isSkipped(int k) const;
 };
 
 /// Appends lines, each made durable (write + fsync) before the call returns.
 class JournalWriter {
  public:
-  /// Create a new journal at `path` (fails with IoError naming the path if it exists, so a
-  /// previous run is never overwritten) and write the header.
+  /// Create a new journal at `path` with its header, atomically: the path holds the complete
+  /// header or does not exist, whenever the process dies (temporary file, fsync, rename
+  /// without replacing). Fails with IoError naming the path if it exists, so a previous run
+  /// is never overwritten; InvalidArgument for a protocol label that cannot be a tag.
   static JournalWriter create(const std::filesystem::path& path, const Protocol& protocol,
                               const Teach& teach, const ProbeGeometry& probe,
                               const std::string& strategy, const nlohmann::json& context);
@@ -106,6 +112,8 @@ class JournalWriter {
   /// The observation of `target` is withdrawn (manual mode's undo); reading drops it, and the
   /// target may be recorded again.
   void writeUndo(int target, double time_s);
+  /// Target `target` (a protocol index) is given up on: a resumed run does not collect it.
+  void writeSkip(int target, const std::string& reason, double time_s);
   void writeEnd(double time_s);
   /// Write any JSON object as one line (must have a "type").
   void writeLine(const nlohmann::json& line);

@@ -4,6 +4,10 @@
 /// the current estimate of X and of the AE position P. The engine calls these with the
 /// estimate it has at the time, so the plan improves as the online estimate does.
 
+#include <cstddef>
+#include <string>
+#include <vector>
+
 #include <Eigen/Geometry>
 
 #include "aecal/core/motion.hpp"
@@ -29,5 +33,28 @@ Eigen::Isometry3d planTargetPose(const PlanningFrame& frame, const ProtocolTarge
 /// appears `gap_mm` ahead (+y) and the search moves towards +y (paper: adjust_gap = -5 mm).
 Eigen::Isometry3d searchStartPose(const Eigen::Isometry3d& base_T_tool_goal,
                                   const Eigen::Isometry3d& tool_T_image, double gap_mm);
+
+/// The order a run visits a protocol's first `fixed_targets` targets in: protocol order, or
+/// with `reorder` greedily by the smallest rotation from the last visited orientation
+/// (starting at the origin's; ties in protocol order). Depends on the protocol only, so a
+/// resumed run computes the same order.
+std::vector<std::size_t> protocolVisitOrder(const Protocol& protocol, std::size_t fixed_targets,
+                                            bool reorder);
+
+/// A target no run can reach: in the visit order, the rotation from the orientation before it
+/// (the origin's, or the previous target's that is not skipped) is larger than one move may
+/// rotate, so its approach would be refused at every try.
+struct UnreachableTarget {
+  std::size_t index = 0;       ///< protocol index
+  double step_rad = 0;         ///< the rotation its approach needs [rad]
+  std::string from;            ///< "the origin" or "target N (label)"
+};
+
+/// The unreachable targets of `protocol` (all of them fixed) for a largest single rotation of
+/// `max_move_rad` (SafetyLimits::max_move_rad), visiting as protocolVisitOrder(..., reorder)
+/// and leaving out the protocol indices in `skipped`.
+std::vector<UnreachableTarget> unreachableTargets(const Protocol& protocol, double max_move_rad,
+                                                  bool reorder,
+                                                  const std::vector<int>& skipped = {});
 
 }  // namespace aecal::collect

@@ -66,4 +66,15 @@ Dataset datasetFromJson(const nlohmann::json& j, const std::string& source_name)
 /// without directories; each hex digest is what `sha256sum` prints).
 std::string datasetSha256(const std::filesystem::path& path);
 
+/// A data set and the checksums of the very bytes it was parsed from (datasetSha256's form).
+struct ChecksummedDataset {
+  Dataset dataset;
+  std::string sha256;
+};
+
+/// readDataset and datasetSha256 in one pass: each file is read once and hashed on a second
+/// thread while its text is parsed, so on two cores the checksum costs no wall time
+/// (docs/benchmarks.md "Input checksum"). Errors as readDataset.
+ChecksummedDataset readDatasetChecksummed(const std::filesystem::path& path);
+
 }  // namespace aecal::io
