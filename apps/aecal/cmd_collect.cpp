@@ -47,6 +47,7 @@
 #include "aecal/igtl/live_view.hpp"
 #define AECAL_COLLECT_CLI_IGTL 1
 #endif
+#include "collect_files.hpp"
 #include "collect_manual.hpp"
 #include "collect_world.hpp"
 #include "commands.hpp"
@@ -80,6 +81,8 @@ struct CollectArgs {
   std::optional<std::size_t> budget;      ///< adaptive protocol: most observations
   std::optional<int> igtl_port;           ///< OpenIGTLink live view
   std::string igtl_host = "127.0.0.1";
+  std::vector<int> skip_targets;  ///< --resume: targets to give up on (1-based)
+  bool baud_given = false;        ///< --baud on this command line (else the journal's)
 
   bool hardwareRequested() const {
     return !hardware.robot_host.empty() || !hardware.ae_device.empty();
@@ -160,12 +163,6 @@ std::string fmtMatrix(const Eigen::Matrix4d& M) {
   return s;
 }
 
-fs::path withSuffix(const fs::path& output, const std::string& suffix) {
-  fs::path p = output;
-  p.replace_extension();
-  return fs::path(p.string() + suffix);
-}
-
 /// Everything a run needs before it starts.
 struct PreparedRun {
   bool manual = false;  ///< manual mode (--manual, or resuming a manual journal)
@@ -175,7 +172,9 @@ struct PreparedRun {
   aecal::collect::CollectOptions opt;
   aecal::Protocol protocol;
   fs::path journal_path;
+  fs::path dataset_path;
   nlohmann::json context_extra = nlohmann::json::object();  ///< added to the journal's context
+  std::vector<int> new_skips;  ///< --skip-target: protocol indices to journal as "skip"
 };
 
 /// The adaptive protocol's plan (--protocol adaptive): its fixed bootstrap and the target
@@ -297,9 +296,19 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
     aecal::cli::HardwareEndpoints e = a.hardware;
     // A resumed hardware run reconnects to the devices it was recorded with unless told
     // otherwise (a re-plugged adapter may have a new name).
-    if (contents && e.robot_host.empty())
-      e.robot_host = contents->context.value("robot", std::string());
+    if (contents && e.robot_host.empty()) {
+      // The recorded controller, on the ports it was reached on (unless given again).
+      const nlohmann::json& c = contents->context;
+      e.robot_host = c.value("robot", std::string());
+      for (auto [key, port] : {std::pair{"rtde_port", &e.rtde_port},
+                               std::pair{"secondary_port", &e.secondary_port},
+                               std::pair{"dashboard_port", &e.dashboard_port}})
+        if (!*port && c.contains(key) && c.at(key).is_number_integer()) *port = c.at(key).get<int>();
+    }
     if (contents && e.ae_device.empty()) e.ae_device = contents->context.value("ae", std::string());
+    if (contents && !a.baud_given && contents->context.contains("baud") &&
+        contents->context.at("baud").is_number_integer())
+      e.baud = contents->context.at("baud").get<int>();
     return aecal::cli::makeHardwareWorld(e, hardwareProbe(a, contents, teach_file));
   }
   aecal::sim::SimConfig config;
@@ -353,14 +362,28 @@ PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
     throw aecal::InvalidArgument("--sim and --robot/--ae are exclusive: choose one world");
   PreparedRun r;
   const bool resuming = !a.resume.empty();
+  if (!resuming && !a.skip_targets.empty())
+    throw aecal::InvalidArgument(
+        "--skip-target belongs to --resume: it gives up on a target of a paused run");
   if (resuming) {
     r.contents = collect::readJournal(a.resume);
     if (!r.contents->warning.empty())
       fmt::print(stderr, "aecal: warning: {}\n", r.contents->warning);
-    if (r.contents->ended)
-      fmt::print(stderr, "aecal: the journal's protocol is complete; solving from it\n");
   } else if (a.protocol.empty() && !a.manual) {
     throw CLI::RequiredError("--protocol");
+  }
+  // Every output checked before anything connects or moves (docs/cli.md "Output files").
+  const aecal::cli::CollectFiles files = aecal::cli::collectFiles(a);
+  aecal::cli::checkCollectFiles(files);
+  r.journal_path = files.journal;
+  r.dataset_path = files.dataset;
+  if (r.contents && r.contents->ended) {
+    if (!a.skip_targets.empty())
+      throw aecal::InvalidArgument("--skip-target: the journal's protocol is already complete");
+    fmt::print(stderr,
+               "aecal collect: the journal {} is complete ({} observations); nothing to collect "
+               "and the journal is left as it is; solving from it\n",
+               r.journal_path.string(), r.contents->observations.size());
   }
   const collect::JournalContents* contents = r.contents ? &*r.contents : nullptr;
   const bool manual_journal = contents && contents->strategy == kManualStrategy;
@@ -410,9 +433,6 @@ PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
     r.opt.safety.validate();
   }
 
-  r.journal_path =
-      resuming ? fs::path(a.resume)
-               : (a.journal.empty() ? withSuffix(a.output, ".journal.jsonl") : fs::path(a.journal));
   if (resuming)
     r.protocol = r.contents->protocol;
   else if (r.manual)
@@ -423,15 +443,7 @@ PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
     planAdaptive(a, r);
   else if (a.target_sigma_mm || a.budget)
     throw aecal::InvalidArgument("--target-sigma and --budget belong to --protocol adaptive");
-  // Outputs may name a folder that does not exist yet ("-o demo/result.json").
-  for (const fs::path& p : {r.journal_path, fs::path(a.output)}) {
-    std::error_code ec;
-    if (!p.parent_path().empty()) fs::create_directories(p.parent_path(), ec);
-    if (ec) {
-      throw aecal::IoError(fmt::format("cannot create folder '{}' for '{}': {}",
-                                       p.parent_path().string(), p.string(), ec.message()));
-    }
-  }
+  if (!r.manual && !(r.contents && r.contents->ended)) aecal::cli::checkTargets(a, r);
   return r;
 }
 
@@ -445,6 +457,8 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
       r.contents ? collect::JournalWriter::resume(r.journal_path, *r.contents)
                  : collect::JournalWriter::create(r.journal_path, r.protocol, r.teach, r.opt.probe,
                                                   r.opt.strategy, context);
+  for (const int k : r.new_skips)
+    journal.writeSkip(k, "given up on with --skip-target", w.clock().nowS());
   LiveView view(a, w.robot());
   std::unique_ptr<collect::Collector> collector =
       r.contents ? std::make_unique<collect::Collector>(view.robot(), w.ae(), w.clock(),
@@ -482,11 +496,17 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
     throw aecal::cli::Exit{aecal::cli::kError};
   }
   if (rep.status != Status::Completed) {
+    const std::string resume = aecal::cli::resumeCommand(r.journal_path, a.output, aecal::cli::resumeExtra(a));
     fmt::print(stderr,
                "aecal collect paused ({}): {}\n  what to do: {}\n  {} of {} observations are "
-               "safe in {}; continue with:\n    aecal collect --resume {} -o {}\n",
+               "safe in {}; when that is done, run:\n    {}\n",
                collect::toString(rep.status), rep.message, rep.what_to_do, rep.recorded, rep.total,
-               r.journal_path.string(), r.journal_path.string(), a.output);
+               r.journal_path.string(), resume);
+    if (rep.status == Status::MoveRefused && rep.paused_target)
+      fmt::print(stderr,
+                 "  or go on without target {} (recorded in the journal as skipped):\n    {} "
+                 "--skip-target {}\n",
+                 *rep.paused_target + 1, resume, *rep.paused_target + 1);
     throw aecal::cli::Exit{rep.status == Status::Interrupted ? aecal::cli::kInterrupted
                                                              : aecal::cli::kError};
   }
@@ -529,8 +549,9 @@ double runManual(const CollectArgs& a, PreparedRun& r) {
     journal.close();
     fmt::print(stderr,
                "aecal collect --manual interrupted: {} observations are safe in {}; continue "
-               "with:\n    aecal collect --resume {} -o {}\n",
-               session.recorded(), r.journal_path.string(), r.journal_path.string(), a.output);
+               "with:\n    {}\n",
+               session.recorded(), r.journal_path.string(),
+               aecal::cli::resumeCommand(r.journal_path, a.output, aecal::cli::resumeExtra(a)));
     throw aecal::cli::Exit{aecal::cli::kInterrupted};
   }
   journal.writeEnd(w.clock().nowS());
@@ -548,8 +569,7 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
   const collect::JournalContents done = collect::readJournal(r.journal_path);
   aecal::Dataset dataset = collect::datasetFromJournal(done, r.journal_path.filename().string());
   dataset.truth = truth;
-  const fs::path dataset_path =
-      a.dataset.empty() ? withSuffix(a.output, ".data.csv") : fs::path(a.dataset);
+  const fs::path& dataset_path = r.dataset_path;
   aecal::io::writeDataset(dataset, dataset_path);
 
 #ifdef AECAL_COLLECT_CLI_PIPELINE
@@ -593,6 +613,8 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
         {"corner_mm",
          {err->corner_mm[0], err->corner_mm[1], err->corner_mm[2], err->corner_mm[3]}}};
   }
+  // The result was solved from the data set just written: its checksums, as for 'aecal solve'.
+  result.input_sha256 = aecal::io::datasetSha256(dataset_path);
   aecal::io::writeResult(result, a.output, extra);
 
   fmt::print("X = tool_T_image (image -> tooltip), mm:\n{}",
@@ -626,7 +648,10 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
 
 void runCollect(const CollectArgs& a, bool sim_requested) {
   PreparedRun r = prepareRun(a, sim_requested);
-  const double run_s = r.manual ? runManual(a, r) : runAutomatic(a, r);
+  // A complete journal is not opened for writing: nothing is appended to it.
+  const double run_s = r.contents && r.contents->ended ? 0.0
+                       : r.manual                      ? runManual(a, r)
+                                                       : runAutomatic(a, r);
   finishRun(a, r, run_s);
 }
 
@@ -693,7 +718,11 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
            "Journal file to create (must not exist; default <output stem>.journal.jsonl)");
        sub->add_option("--resume", a->resume,
                        "Continue the run recorded in this journal (protocol, strategy, teach "
-                       "and world come from it)");
+                       "and world come from it); a complete journal is solved, not changed");
+       sub->add_option("--skip-target", a->skip_targets,
+                       "With --resume: give up on target N (as a pause prints it, 'target N of "
+                       "M'), e.g. one the robot cannot reach; recorded in the journal")
+           ->delimiter(',');
        sub->add_option("--seed", a->seed, "Seed of the simulated world (default: the config's, 1)");
        sub->add_option(
            "--dataset", a->dataset,
@@ -716,7 +745,10 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
        sub->add_flag("-q,--quiet", a->quiet, "No progress line");
        sub->add_option("-o,--output", a->output, "Result JSON to write")->capture_default_str();
        sub->footer(footer());
-       sub->callback([a, sub] { runCollect(*a, sub->count("--sim") > 0); });
+       sub->callback([a, sub] {
+         a->baud_given = sub->count("--baud") > 0;
+         runCollect(*a, sub->count("--sim") > 0);
+       });
      }});
 
 }  // namespace

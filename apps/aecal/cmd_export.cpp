@@ -14,6 +14,7 @@
 #include "aecal/core/result.hpp"
 #include "aecal/io/export.hpp"
 #include "aecal/io/io.hpp"
+#include "aecal/io/output.hpp"
 #include "commands.hpp"
 
 namespace {
@@ -74,6 +75,12 @@ aecal::io::PlusImageGeometry plusGeometry(const ExportArgs& a, const aecal::Cali
 }
 
 void runExport(const ExportArgs& a) {
+  const bool to_stdout = a.output.empty() || aecal::io::isStandardOutput(a.output);
+  aecal::io::CommandFiles files;  // never the result itself (docs/cli.md "Output files")
+  files.input(a.result, "the result (RESULT)");
+  if (!to_stdout) files.output(a.output, "the export (-o)");
+  files.check();
+  if (!to_stdout) aecal::io::checkOutputWritable(a.output, "the export (-o)");
   const aecal::CalibrationResult r = aecal::io::readResult(a.result);
   if (!r.observability.observable || !r.summary.usable()) {
     throw aecal::InvalidArgument(fmt::format(
@@ -83,7 +90,7 @@ void runExport(const ExportArgs& a) {
   }
   const Eigen::Isometry3d& X = r.tool_T_image;
   const aecal::io::RosFrames frames{a.parent, a.child};
-  const std::string source = a.output.empty() ? "<stdout>" : a.output;
+  const std::string source = to_stdout ? "<stdout>" : a.output;
   std::string text;
   Eigen::Isometry3d back;
   if (a.format == "plus") {
@@ -109,8 +116,8 @@ void runExport(const ExportArgs& a) {
                     "report this with {}",
                     a.format, diff, a.result));
   }
-  if (a.output.empty()) {
-    fmt::print("{}", text);
+  if (to_stdout) {
+    aecal::io::writeOutputFile(std::string(aecal::io::kStandardOutput), text);
   } else {
     aecal::io::writeExportFile(a.output, text);
     fmt::print(stderr, "aecal export: wrote {} ({}; read back within {:.1e})\n", a.output, a.format,
@@ -138,7 +145,7 @@ const bool registered = aecal::cli::registerCommand(
        cmd->add_option("--format,-f", args->format, "plus | tfm | ros | urdf")
            ->required()
            ->check(CLI::IsMember({"plus", "tfm", "ros", "urdf"}));
-       cmd->add_option("-o,--output", args->output, "Output file (default: standard output)");
+       cmd->add_option("-o,--output", args->output, "Output file (default, or -: standard output)");
        cmd->add_option("--spacing", args->spacing,
                        "plus: pixel spacing SX[,SZ] [mm/px] (default: the result's estimated "
                        "scale, for pixel data sets)")

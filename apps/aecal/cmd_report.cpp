@@ -6,6 +6,7 @@
 #if __has_include("aecal/report/report.hpp") && __has_include("aecal/io/io.hpp")
 
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,7 @@
 #include "aecal/core/error.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/io.hpp"
+#include "aecal/io/output.hpp"
 #include "aecal/report/report.hpp"
 #include "commands.hpp"
 
@@ -65,6 +67,20 @@ void run(const ReportArgs& a) {
                          "' does not exist; check the path (it is written by 'aecal solve -o' "
                          "or 'aecal collect -o')");
   }
+  const fs::path out = a.output.empty() ? defaultOutput(a.result) : fs::path(a.output);
+  const bool to_stdout = aecal::io::isStandardOutput(out);
+  // Never onto the result or a data set it reads (docs/cli.md "Output files"); the output's
+  // directory is created, then checked, before anything is rendered.
+  aecal::io::CommandFiles files;
+  files.input(a.result, "the result (RESULT)");
+  if (!a.data.empty()) files.datasetInput(a.data, "the data set (DATA)");
+  files.output(out, "the report (-o)");
+  files.check();
+  if (!to_stdout) {
+    std::error_code ec;
+    if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
+    aecal::io::checkOutputWritable(out, "the report (-o)");
+  }
   const std::string text = readText(a.result);
   const aecal::CalibrationResult result = aecal::io::parseResult(text, a.result);
   const nlohmann::json raw = nlohmann::json::parse(text);  // valid: parseResult accepted it
@@ -85,6 +101,10 @@ void run(const ReportArgs& a) {
   } else if (const auto recorded = aecal::report::recordedDatasetPath(raw, a.result)) {
     std::error_code ec;
     if (fs::exists(*recorded, ec)) {
+      aecal::io::CommandFiles recorded_files;
+      recorded_files.datasetInput(*recorded, "the data set the result names");
+      recorded_files.output(out, "the report (-o)");
+      recorded_files.check();
       data = aecal::io::readDataset(*recorded);
       options.data_name = recorded->string();
     } else {
@@ -104,17 +124,10 @@ void run(const ReportArgs& a) {
 
   const std::string html =
       aecal::report::renderReportHtml(result, data ? &*data : nullptr, options);
-  const fs::path out = a.output.empty() ? defaultOutput(a.result) : fs::path(a.output);
-  std::error_code ec;
-  if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
-  std::ofstream file(out, std::ios::binary | std::ios::trunc);
-  file << html;
-  file.close();
-  if (!file) {
-    throw aecal::IoError("cannot write the report to '" + out.string() +
-                         "'; check that the directory exists and is writable");
-  }
-  fmt::print("report written to {} ({} KiB{})\n", out.string(), (html.size() + 1023) / 1024,
+  aecal::io::writeOutputFile(out, html);
+  fmt::print(to_stdout ? stderr : stdout, "report written to {} ({} KiB{})\n",
+             to_stdout ? std::string("standard output") : out.string(),
+             (html.size() + 1023) / 1024,
              data ? ", data set " + options.data_name : std::string(", no data set"));
 }
 
@@ -134,7 +147,8 @@ void run(const ReportArgs& a) {
                        "Data set the result was solved from (.csv + .meta.json, or .json);\n"
                        "default: the one the result names, if it exists");
        sub->add_option("-o,--output", a->output,
-                       "HTML file to write (default: the result's name with .report.html)");
+                       "HTML file to write (default: the result's name with .report.html; - for standard "
+                       "output)");
        sub->add_option("--title", a->title, "Title of the page")->capture_default_str();
        sub->add_flag("--no-timestamp", a->no_timestamp,
                      "Leave the generation time out (byte-identical reports for the same input)");

@@ -23,6 +23,7 @@
 #include "aecal/core/error.hpp"
 #include "aecal/core/protocol.hpp"
 #include "aecal/io/io.hpp"
+#include "aecal/io/output.hpp"
 #include "aecal/sim/sim.hpp"
 #include "commands.hpp"
 
@@ -96,6 +97,13 @@ void runSimulate(const SimulateArgs& a, const std::string& command_line) {
     fmt::print("{}\n", nlohmann::json(config).dump(2));
     return;
   }
+  aecal::io::CommandFiles files;  // docs/cli.md "Output files"
+  files.input(a.config, "the simulator config (--config)");
+  if (!aecal::namedProtocol(a.protocol)) files.input(a.protocol, "the protocol (--protocol)");
+  files.datasetOutput(a.output, "the data set (-o)");
+  files.check();
+  for (const fs::path& f : aecal::io::datasetFiles(a.output))
+    aecal::io::checkOutputWritable(f, "the data set (-o)");
   const aecal::Protocol protocol = resolveProtocol(a.protocol);
   aecal::sim::World world(config);
   for (int i = 0; i < a.remounts; ++i) world.remount();

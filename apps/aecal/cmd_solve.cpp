@@ -4,6 +4,7 @@
 #if __has_include("aecal/ceres/pipeline.hpp") && __has_include("aecal/io/io.hpp")
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <cstddef>
 #include <filesystem>
@@ -44,7 +45,12 @@ struct SolveArgs {
   bool leave_one_out = false;
   unsigned long long seed = 1;
   std::string output;
+  bool json = false;  ///< the result JSON on standard output
 };
+
+/// Where the human-readable summary goes: stdout, or stderr when the result JSON goes there
+/// (--json, -o -), so a script reads clean JSON.
+std::FILE* g_human = stdout;
 
 aecal::NoiseSigmas parseSigma(const std::string& text) {
   aecal::NoiseSigmas s;
@@ -74,9 +80,9 @@ aecal::NoiseSigmas parseSigma(const std::string& text) {
 
 void printMatrix(const Eigen::Isometry3d& X) {
   for (int r = 0; r < 3; ++r) {
-    fmt::print("    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", X(r, 0), X(r, 1), X(r, 2), X(r, 3));
+    fmt::print(g_human, "    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", X(r, 0), X(r, 1), X(r, 2), X(r, 3));
   }
-  fmt::print("    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", 0.0, 0.0, 0.0, 1.0);
+  fmt::print(g_human, "    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", 0.0, 0.0, 0.0, 1.0);
 }
 
 std::string vec4(const Eigen::Vector4d& v) {
@@ -104,15 +110,26 @@ void printResiduals(const aecal::CalibrationResult& r) {
   if (!r.rejected.empty()) {
     std::string list;
     for (std::size_t i : r.rejected) list += (list.empty() ? "" : ", ") + std::to_string(i);
-    fmt::print("rejected as outliers ({}): observations {}\n", r.rejected.size(), list);
+    fmt::print(g_human, "rejected as outliers ({}): observations {}\n", r.rejected.size(), list);
   }
 }
 
 void run(const SolveArgs& a) {
+  const bool json_to_stdout = a.json || aecal::io::isStandardOutput(a.output);
+  g_human = json_to_stdout ? stderr : stdout;
   if (!fs::exists(a.data)) {
     throw aecal::IoError("data set '" + a.data + "' does not exist; check the path");
   }
-  const aecal::Dataset d = aecal::io::readDataset(a.data);
+  // Before the work: no output onto an input (docs/cli.md "Output files"), and -o writable.
+  aecal::io::CommandFiles files;
+  files.datasetInput(a.data, "the data set (DATA)");
+  if (a.init != "identity" && a.init != "closed-form") files.input(a.init, "the --init result");
+  files.output(a.output, "the result (-o)");
+  files.check();
+  if (!a.output.empty()) aecal::io::checkOutputWritable(a.output, "the result (-o)");
+  // Hashed on a second thread while parsed (docs/benchmarks.md "Input checksum").
+  aecal::io::ChecksummedDataset loaded = aecal::io::readDatasetChecksummed(a.data);
+  const aecal::Dataset& d = loaded.dataset;
 
   aecal::PipelineOptions o;
   o.solver = *aecal::solverKindFromString(a.solver);
@@ -139,29 +156,29 @@ void run(const SolveArgs& a) {
   }
 
   aecal::CalibrationResult r = aecal::calibrate(d, o);
-  r.input_sha256 = aecal::io::sha256File(a.data);
+  r.input_sha256 = std::move(loaded.sha256);
 
   const char* unit = d.unit == aecal::PointUnit::Pixel ? "px" : "mm";
-  fmt::print("data set: {} ({} observations, p in {}{})\n", a.data, d.observations.size(), unit,
+  fmt::print(g_human, "data set: {} ({} observations, p in {}{})\n", a.data, d.observations.size(), unit,
              d.provenance.empty() ? "" : ", " + d.provenance);
-  fmt::print("observability: {}\n",
+  fmt::print(g_human, "observability: {}\n",
              r.observability.message.empty() ? r.observability.verdict : r.observability.message);
   if (!r.observability.observable) {
-    fmt::print("no calibration: the data cannot determine X ({}); nothing written.\n",
+    fmt::print(g_human, "no calibration: the data cannot determine X ({}); nothing written.\n",
                r.observability.verdict);
     throw aecal::cli::Exit{aecal::cli::kUnobservable};
   }
 
-  fmt::print("solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver, r.summary.termination,
+  fmt::print(g_human, "solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver, r.summary.termination,
              r.summary.iterations, 1e3 * r.summary.wall_time_s);
-  fmt::print("  {}\n", r.summary.message);
-  fmt::print("X = tool_T_image (image -> tool) [mm]:\n");
+  fmt::print(g_human, "  {}\n", r.summary.message);
+  fmt::print(g_human, "X = tool_T_image (image -> tool) [mm]:\n");
   printMatrix(r.tool_T_image);
-  fmt::print("P = AE in the robot base [mm]: ({:.4f}, {:.4f}, {:.4f})\n", r.P_base.x(),
+  fmt::print(g_human, "P = AE in the robot base [mm]: ({:.4f}, {:.4f}, {:.4f})\n", r.P_base.x(),
              r.P_base.y(), r.P_base.z());
   if (r.scale_estimated) {
     if (d.unit == aecal::PointUnit::Pixel) {
-      fmt::print("pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(), r.scale.y());
+      fmt::print(g_human, "pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(), r.scale.y());
     } else {
       fmt::print(
           "scale: lateral {:.6f}, axial {:.6f} (axial {:+.2f} %: an SOS error of that "
@@ -171,7 +188,7 @@ void run(const SolveArgs& a) {
   }
   printResiduals(r);
   if (r.corner_sigma_mm) {
-    fmt::print("predicted corner sigma (covariance) [mm]: {}\n", vec4(*r.corner_sigma_mm));
+    fmt::print(g_human, "predicted corner sigma (covariance) [mm]: {}\n", vec4(*r.corner_sigma_mm));
   }
 
   nlohmann::json extra = nlohmann::json::object();
@@ -184,7 +201,7 @@ void run(const SolveArgs& a) {
     if (a.bootstrap > 0) {
       const aecal::CornerSpread b =
           aecal::bootstrapRefine(d.observations, r, ro, a.bootstrap, a.seed);
-      fmt::print("bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,
+      fmt::print(g_human, "bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,
                  b.failed_solves, vec4(b.corner_sigma_mm));
       extra["bootstrap"] = {{"resamples", a.bootstrap},
                             {"failed", b.failed_solves},
@@ -194,7 +211,7 @@ void run(const SolveArgs& a) {
     }
     if (a.leave_one_out) {
       const aecal::CornerSpread j = aecal::leaveOneOutRefine(d.observations, r, ro);
-      fmt::print("leave-one-out corner sigma ({} solves) [mm]: {}\n", j.solves,
+      fmt::print(g_human, "leave-one-out corner sigma ({} solves) [mm]: {}\n", j.solves,
                  vec4(j.corner_sigma_mm));
       extra["leave_one_out"] = {
           {"solves", j.solves},
@@ -205,19 +222,20 @@ void run(const SolveArgs& a) {
   if (d.truth) {
     const aecal::TruthErrors e =
         aecal::compareToTruth(r.tool_T_image, d.truth->tool_T_image, d.probe);
-    fmt::print("true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
+    fmt::print(g_human, "true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
                e.rotation_deg, e.translation_mm, vec4(e.corner_mm));
     extra["truth_errors"] = {
         {"rotation_deg", e.rotation_deg},
         {"translation_mm", e.translation_mm},
         {"corner_mm", std::vector<double>(e.corner_mm.data(), e.corner_mm.data() + 4)}};
   }
-  if (!a.output.empty()) {
+  if (!a.output.empty() && !aecal::io::isStandardOutput(a.output)) {
     aecal::io::writeResult(r, a.output, extra);
-    fmt::print("result written to {}\n", a.output);
+    fmt::print(g_human, "result written to {}\n", a.output);
   }
+  if (json_to_stdout) aecal::io::writeResult(r, std::string(aecal::io::kStandardOutput), extra);
   if (!r.summary.converged) {
-    fmt::print("the solver did not converge ({}); do not use this X\n", r.summary.termination);
+    fmt::print(g_human, "the solver did not converge ({}); do not use this X\n", r.summary.termination);
     throw aecal::cli::Exit{aecal::cli::kNotConverged};
   }
 }
@@ -274,7 +292,10 @@ void run(const SolveArgs& a) {
                      "Also report the jackknife (leave-one-out) corner spread");
        sub->add_option("--seed", a->seed, "Seed of RANSAC and the bootstrap")
            ->capture_default_str();
-       sub->add_option("-o,--output", a->output, "Write the result JSON here (docs/formats.md)");
+       sub->add_option("-o,--output", a->output,
+                       "Write the result JSON here (docs/formats.md); - for standard output");
+       sub->add_flag("--json", a->json,
+                     "Print the result JSON on standard output (the summary goes to stderr)");
        sub->footer(
            "What it prints: the observability verdict, the solver route and summary, X, P, the\n"
            "residuals |B X p - P| (RMS, median, largest, rejected observations), the predicted\n"
@@ -291,6 +312,7 @@ void run(const SolveArgs& a) {
            "  aecal solve pixels.csv                          # pixel data: reports mm/px\n"
            "  aecal solve run.csv --solver gd --init identity # the paper's solver\n"
            "  aecal solve run.csv --sigma 0.1,0.5,0.03 --robust huber\n"
+           "  aecal solve run.csv --json | jq .tool_T_image    # the result for a script\n"
            "Exit status: 0 calibrated; 1 file or argument error; 3 the data cannot determine X\n"
            "(verdict printed, nothing written); 4 the solver did not converge (result written\n"
            "if -o, marked not converged).");

@@ -171,9 +171,16 @@ class HardwareCollectWorld final : public CollectWorld {
   AeSensor& ae() override { return *ae_; }
   Clock& clock() override { return clock_; }
   ProbeGeometry probe() const override { return probe_; }
+  /// The devices as reached, ports included, so `aecal collect --resume JOURNAL` alone
+  /// reconnects to them.
   nlohmann::json context() const override {
+    const ur::UrRobotOptions defaults;
+    const std::optional<int> port_in_host = splitHostPort(endpoints_.robot_host).second;
     return {{"world", "hardware"},
             {"robot", endpoints_.robot_host},
+            {"rtde_port", endpoints_.rtde_port.value_or(port_in_host.value_or(defaults.rtde_port))},
+            {"secondary_port", endpoints_.secondary_port.value_or(defaults.secondary_port)},
+            {"dashboard_port", endpoints_.dashboard_port.value_or(defaults.dashboard_port)},
             {"ae", endpoints_.ae_device},
             {"baud", endpoints_.baud}};
   }

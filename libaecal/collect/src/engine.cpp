@@ -335,8 +335,9 @@ struct Collector::Impl {
         r = ae.read(opt.read_timeout);
       } catch (const Error& e) {
         throw Pause{Status::AeSilent, fmt::format("{}: {}", ae.name(), e.what()),
-                    "check the AE board's power, its USB/serial cable and the US machine's "
-                    "trigger out, then resume"};
+                    "plug the AE board back in if it came loose, check its USB/serial cable, "
+                    "its power and the US machine's trigger out; if it comes back under another "
+                    "name (ls /dev/serial/by-id/), add --ae DEVICE to the command below"};
       }
       if (r.ntotal > 0 && r.es >= 1 && r.es <= r.ntotal && r.dly_samples >= 0 && r.tc >= 0 &&
           std::isfinite(r.dly_samples)) {

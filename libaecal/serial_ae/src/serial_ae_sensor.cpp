@@ -145,8 +145,7 @@ void SerialAeSensor::deviceGone(const std::string& why) {
   close();
   gone_reason_ = why;
   throw IoError(
-      fmt::format("AE board on {} is gone ({}); check the USB cable and power, plug it "
-                  "back in and call reopen()",
+      fmt::format("AE board on {} is gone ({}): unplugged, or its USB cable or power lost",
                   options_.device, why));
 }
 
@@ -197,10 +196,11 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
   }
   if (fd_ < 0) {
     if (!gone_reason_.empty()) {
-      throw IoError(fmt::format("AE board on {} is gone ({}); plug it back in and call reopen()",
-                                options_.device, gone_reason_));
+      throw IoError(fmt::format(
+          "AE board on {} is gone ({}): unplugged, or its USB cable or power lost",
+          options_.device, gone_reason_));
     }
-    throw IoError(fmt::format("AE board on {} is closed; call reopen()", options_.device));
+    throw IoError(fmt::format("AE board on {} is closed", options_.device));
   }
   using SteadyClock = std::chrono::steady_clock;
   const SteadyClock::time_point deadline = SteadyClock::now() + timeout;

@@ -107,7 +107,7 @@ struct RtdeClient::Impl {
         fail(FaultKind::Connection,
              device + ": connection lost (" +
                  (ec == asio::error::eof ? std::string("closed by the controller") : ec.message()) +
-                 "); call reconnect() once the controller is reachable");
+                 ")");
         return;
       }
       try {
@@ -185,7 +185,7 @@ struct RtdeClient::Impl {
       if (stale) {
         fail(FaultKind::Connection, device + ": no RTDE data package for " + seconds(silent) +
                                         " while streaming; the controller stopped sending or "
-                                        "the network is down; call reconnect()");
+                                        "the network is down");
         return;
       }
       armWatchdog();

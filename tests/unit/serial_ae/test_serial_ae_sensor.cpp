@@ -194,7 +194,7 @@ TEST_CASE("lines sent before the port was opened are discarded", "[serial_ae][pt
 
 TEST_CASE("the device going away is an IoError, and reopen() works when it is back",
           "[serial_ae][pty]") {
-  SECTION("unplug: IoError well before the deadline; later reads say to reopen") {
+  SECTION("unplug: IoError well before the deadline; later reads say it is gone") {
     auto pty = std::make_unique<TestPty>();
     SerialAeSensor sensor(optionsFor(pty->path()));
     pty->send("\n128,1,1,1\n");
@@ -211,13 +211,16 @@ TEST_CASE("the device going away is an IoError, and reopen() works when it is ba
       FAIL("a disconnect was reported as a timeout");
     } catch (const IoError& e) {
       CHECK(std::string(e.what()).find("AE board on " + sensor.name() + " is gone") == 0);
-      CHECK(std::string(e.what()).find("reopen()") != std::string::npos);
+      // Bench words, not the API: a CLI user cannot call reopen() (the pause adds what to do).
+      CHECK(std::string(e.what()).find("unplugged, or its USB cable or power lost") !=
+            std::string::npos);
+      CHECK(std::string(e.what()).find("reopen()") == std::string::npos);
     }
     unplug.join();
     CHECK(std::chrono::steady_clock::now() - t0 < 5s);  // detected, not waited out
     CHECK_FALSE(sensor.isOpen());
     CHECK_THROWS_AS(sensor.read(100ms), IoError);
-    CHECK_THROWS_WITH(sensor.read(100ms), Catch::Contains("reopen()"));
+    CHECK_THROWS_WITH(sensor.read(100ms), Catch::Contains("is gone") && Catch::Contains("unplugged"));
   }
 
   SECTION("replug onto a new path: reopen(path)") {
@@ -288,7 +291,7 @@ TEST_CASE("opening fails with errors that say what to do", "[serial_ae]") {
   SerialAeSensor sensor(optionsFor(pty.path()));
   CHECK_THROWS_AS(sensor.read(-1ms), aecal::InvalidArgument);
   sensor.close();
-  CHECK_THROWS_WITH(sensor.read(10ms), Catch::Contains("closed; call reopen()"));
+  CHECK_THROWS_WITH(sensor.read(10ms), Catch::Contains("is closed"));
 }
 
 TEST_CASE("other baud rates and formats are configured", "[serial_ae][pty]") {

@@ -1,0 +1,139 @@
+// The bench path after a pause: the AE board pulled out mid-run on a controller served on
+// non-default ports. The pause must say what to do at the bench (not "call reopen()"), and the
+// resume command it prints must work when pasted into a shell as printed, with no port options
+// added by hand (the journal keeps them).
+
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "aecal/collect/journal.hpp"
+#include "aecal/io/teach_io.hpp"
+#include "aecal/sim_servers/pty_ae_server.hpp"
+#include "aecal/sim_servers/sim_controller.hpp"
+#include "aecal/sim_servers/ur_servers.hpp"
+#include "bench_child.hpp"
+
+using namespace aecal;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kTimeScale = 20.0;
+
+/// The simulated bench with the AE board behind a stable name (like /dev/serial/by-id/...),
+/// which a replug re-points: a pause message may name that device and still be right after.
+struct LinkedBench {
+  LinkedBench(const sim::SimConfig& world, const fs::path& link)
+      : controller(world, controllerOptions()),
+        servers(controller),
+        ae(sim_servers::simAeSource(controller), aeOptions(controller, link)) {
+    ae.start();
+  }
+  static sim_servers::SimControllerOptions controllerOptions() {
+    sim_servers::SimControllerOptions o;
+    o.time_scale = kTimeScale;
+    return o;
+  }
+  static sim_servers::PtyAeServerOptions aeOptions(sim_servers::SimController& c,
+                                                   const fs::path& link) {
+    sim_servers::PtyAeServerOptions o;
+    o.frame_rate_hz = kTimeScale / c.world().config().ae.frame_period_s;
+    o.link_path = link.string();
+    return o;
+  }
+  sim_servers::SimController controller;
+  sim_servers::UrServers servers;
+  sim_servers::PtyAeServer ae;
+};
+
+struct Scratch {
+  Scratch() {
+    std::random_device rd;
+    path = fs::temp_directory_path() / ("aecal_resume_" + std::to_string(rd()));
+    fs::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  fs::path path;
+};
+
+const char* kProtocol = R"({"name": "bench8", "targets": [
+  {"rotation_deg": [20, 0, 0], "ae_xz_mm": [-8, 20], "label": "rx+20"},
+  {"rotation_deg": [-20, 0, 0], "ae_xz_mm": [8, 28], "label": "rx-20"},
+  {"rotation_deg": [0, 20, 0], "ae_xz_mm": [8, 22], "label": "ry+20"},
+  {"rotation_deg": [0, -20, 0], "ae_xz_mm": [-8, 30], "label": "ry-20"},
+  {"rotation_deg": [0, 0, 20], "ae_xz_mm": [-10, 24], "label": "rz+20"},
+  {"rotation_deg": [0, 0, -20], "ae_xz_mm": [10, 16], "label": "rz-20"},
+  {"rotation_deg": [0, 0, 0], "ae_xz_mm": [-12, 25], "label": "r0a"},
+  {"rotation_deg": [0, 0, 0], "ae_xz_mm": [12, 15], "label": "r0b"}]})";
+
+}  // namespace
+
+TEST_CASE("after the AE board is pulled out, the pause gives bench advice and its resume "
+          "command works as printed off the default ports",
+          "[bench][resume]") {
+  Scratch dir;
+  sim::SimConfig world;
+  world.seed = 11;
+  LinkedBench bench(world, dir.path / "ae-board");
+  // The controller's ports are free ports, never 30004 / 30002 / 29999.
+  REQUIRE(bench.servers.rtdePort() != 30004);
+  io::TeachFile teach;
+  double water_c = 0;
+  {
+    std::lock_guard lk(bench.controller.worldMutex());
+    static_cast<Teach&>(teach) = bench.controller.world().teach();
+    teach.probe = bench.controller.world().config().probe;
+    water_c = bench.controller.world().config().water.temperature_c;
+  }
+  io::writeTeach(teach, dir.path / "teach.json");
+  std::ofstream(dir.path / "bench8.json") << kProtocol;
+  const fs::path result = dir.path / "run" / "result.json";
+  test::Child first({AECAL_EXE, "collect", "--robot", "127.0.0.1", "--rtde-port",
+                     std::to_string(bench.servers.rtdePort()), "--secondary-port",
+                     std::to_string(bench.servers.secondaryPort()), "--dashboard-port",
+                     std::to_string(bench.servers.dashboardPort()), "--ae",
+                     (dir.path / "ae-board").string(), "--teach",
+                     (dir.path / "teach.json").string(), "--water-temp",
+                     std::to_string(water_c), "--protocol", (dir.path / "bench8.json").string(),
+                     "-o", result.string()},
+                    false);
+  // Off a terminal the progress prints a line per recorded observation.
+  if (!first.waitFor("obs  2/8", 60s)) FAIL("no second observation:\n" << first.output());
+  bench.ae.unplug();
+  const std::optional<int> status = first.wait(60s);
+  INFO(first.output());
+  REQUIRE(status == 1);
+  const std::string& out = first.output();
+  CHECK(out.find("paused (AE silent)") != std::string::npos);
+  CHECK(out.find("plug the AE board back in") != std::string::npos);
+  CHECK(out.find("reopen()") == std::string::npos);
+  CHECK(out.find("reconnect()") == std::string::npos);
+  const auto at = out.find(" collect --resume ");
+  REQUIRE(at != std::string::npos);
+  const auto start = out.rfind('\n', at) + 1;
+  const std::string command = out.substr(start, out.find('\n', at) - start);
+  CHECK(command.find("port") == std::string::npos);  // nothing to add by hand
+
+  // At the bench: plug the board back in, then paste the printed command.
+  bench.ae.replug();
+  test::Child resumed({"/bin/sh", "-c", command}, false);
+  const std::optional<int> resumed_status = resumed.wait(90s);
+  INFO(resumed.output());
+  REQUIRE(resumed_status == 0);
+  const collect::JournalContents j = collect::readJournal(dir.path / "run" / "result.journal.jsonl");
+  CHECK(j.ended);
+  CHECK(j.observations.size() == 8);
+  CHECK(j.context.at("rtde_port") == bench.servers.rtdePort());
+  CHECK(j.context.at("dashboard_port") == bench.servers.dashboardPort());
+  CHECK(fs::exists(result));
+}
