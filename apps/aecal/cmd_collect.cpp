@@ -300,10 +300,11 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
       // The recorded controller, on the ports it was reached on (unless given again).
       const nlohmann::json& c = contents->context;
       e.robot_host = c.value("robot", std::string());
-      for (auto [key, port] : {std::pair{"rtde_port", &e.rtde_port},
-                               std::pair{"secondary_port", &e.secondary_port},
-                               std::pair{"dashboard_port", &e.dashboard_port}})
-        if (!*port && c.contains(key) && c.at(key).is_number_integer()) *port = c.at(key).get<int>();
+      for (auto [key, port] :
+           {std::pair{"rtde_port", &e.rtde_port}, std::pair{"secondary_port", &e.secondary_port},
+            std::pair{"dashboard_port", &e.dashboard_port}})
+        if (!*port && c.contains(key) && c.at(key).is_number_integer())
+          *port = c.at(key).get<int>();
     }
     if (contents && e.ae_device.empty()) e.ae_device = contents->context.value("ae", std::string());
     if (contents && !a.baud_given && contents->context.contains("baud") &&
@@ -496,7 +497,8 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
     throw aecal::cli::Exit{aecal::cli::kError};
   }
   if (rep.status != Status::Completed) {
-    const std::string resume = aecal::cli::resumeCommand(r.journal_path, a.output, aecal::cli::resumeExtra(a));
+    const std::string resume =
+        aecal::cli::resumeCommand(r.journal_path, a.output, aecal::cli::resumeExtra(a));
     fmt::print(stderr,
                "aecal collect paused ({}): {}\n  what to do: {}\n  {} of {} observations are "
                "safe in {}; when that is done, run:\n    {}\n",

@@ -126,8 +126,7 @@ void run(const ReportArgs& a) {
       aecal::report::renderReportHtml(result, data ? &*data : nullptr, options);
   aecal::io::writeOutputFile(out, html);
   fmt::print(to_stdout ? stderr : stdout, "report written to {} ({} KiB{})\n",
-             to_stdout ? std::string("standard output") : out.string(),
-             (html.size() + 1023) / 1024,
+             to_stdout ? std::string("standard output") : out.string(), (html.size() + 1023) / 1024,
              data ? ", data set " + options.data_name : std::string(", no data set"));
 }
 
@@ -146,9 +145,10 @@ void run(const ReportArgs& a) {
        sub->add_option("data", a->data,
                        "Data set the result was solved from (.csv + .meta.json, or .json);\n"
                        "default: the one the result names, if it exists");
-       sub->add_option("-o,--output", a->output,
-                       "HTML file to write (default: the result's name with .report.html; - for standard "
-                       "output)");
+       sub->add_option(
+           "-o,--output", a->output,
+           "HTML file to write (default: the result's name with .report.html; - for standard "
+           "output)");
        sub->add_option("--title", a->title, "Title of the page")->capture_default_str();
        sub->add_flag("--no-timestamp", a->no_timestamp,
                      "Leave the generation time out (byte-identical reports for the same input)");

@@ -4,9 +4,9 @@
 #if __has_include("aecal/ceres/pipeline.hpp") && __has_include("aecal/io/io.hpp")
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -80,7 +80,8 @@ aecal::NoiseSigmas parseSigma(const std::string& text) {
 
 void printMatrix(const Eigen::Isometry3d& X) {
   for (int r = 0; r < 3; ++r) {
-    fmt::print(g_human, "    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", X(r, 0), X(r, 1), X(r, 2), X(r, 3));
+    fmt::print(g_human, "    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", X(r, 0), X(r, 1), X(r, 2),
+               X(r, 3));
   }
   fmt::print(g_human, "    [{:10.6f} {:10.6f} {:10.6f}  {:10.4f}]\n", 0.0, 0.0, 0.0, 1.0);
 }
@@ -159,8 +160,8 @@ void run(const SolveArgs& a) {
   r.input_sha256 = std::move(loaded.sha256);
 
   const char* unit = d.unit == aecal::PointUnit::Pixel ? "px" : "mm";
-  fmt::print(g_human, "data set: {} ({} observations, p in {}{})\n", a.data, d.observations.size(), unit,
-             d.provenance.empty() ? "" : ", " + d.provenance);
+  fmt::print(g_human, "data set: {} ({} observations, p in {}{})\n", a.data, d.observations.size(),
+             unit, d.provenance.empty() ? "" : ", " + d.provenance);
   fmt::print(g_human, "observability: {}\n",
              r.observability.message.empty() ? r.observability.verdict : r.observability.message);
   if (!r.observability.observable) {
@@ -169,8 +170,8 @@ void run(const SolveArgs& a) {
     throw aecal::cli::Exit{aecal::cli::kUnobservable};
   }
 
-  fmt::print(g_human, "solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver, r.summary.termination,
-             r.summary.iterations, 1e3 * r.summary.wall_time_s);
+  fmt::print(g_human, "solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver,
+             r.summary.termination, r.summary.iterations, 1e3 * r.summary.wall_time_s);
   fmt::print(g_human, "  {}\n", r.summary.message);
   fmt::print(g_human, "X = tool_T_image (image -> tool) [mm]:\n");
   printMatrix(r.tool_T_image);
@@ -178,7 +179,8 @@ void run(const SolveArgs& a) {
              r.P_base.y(), r.P_base.z());
   if (r.scale_estimated) {
     if (d.unit == aecal::PointUnit::Pixel) {
-      fmt::print(g_human, "pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(), r.scale.y());
+      fmt::print(g_human, "pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(),
+                 r.scale.y());
     } else {
       fmt::print(
           "scale: lateral {:.6f}, axial {:.6f} (axial {:+.2f} %: an SOS error of that "
@@ -222,7 +224,8 @@ void run(const SolveArgs& a) {
   if (d.truth) {
     const aecal::TruthErrors e =
         aecal::compareToTruth(r.tool_T_image, d.truth->tool_T_image, d.probe);
-    fmt::print(g_human, "true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
+    fmt::print(g_human,
+               "true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
                e.rotation_deg, e.translation_mm, vec4(e.corner_mm));
     extra["truth_errors"] = {
         {"rotation_deg", e.rotation_deg},
@@ -235,7 +238,8 @@ void run(const SolveArgs& a) {
   }
   if (json_to_stdout) aecal::io::writeResult(r, std::string(aecal::io::kStandardOutput), extra);
   if (!r.summary.converged) {
-    fmt::print(g_human, "the solver did not converge ({}); do not use this X\n", r.summary.termination);
+    fmt::print(g_human, "the solver did not converge ({}); do not use this X\n",
+               r.summary.termination);
     throw aecal::cli::Exit{aecal::cli::kNotConverged};
   }
 }

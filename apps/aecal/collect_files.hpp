@@ -53,7 +53,7 @@ inline void checkCollectFiles(const CollectFiles& f) {
     std::error_code ec;
     if (fs::exists(fs::symlink_status(f.journal, ec)))
       throw IoError(fmt::format(
-          "journal '{}' exists (a previous run's): continue it with --resume {}, or choose "
+          "journal '{}' already exists (a previous run's): continue it with --resume {}, or choose "
           "another --journal or -o; nothing was done",
           f.journal.string(), f.journal.string()));
     outputs.emplace_back(f.journal, "the journal (--journal)");
@@ -122,8 +122,8 @@ inline void checkReachable(const Protocol& protocol, double max_move_rad, bool r
   } else {
     std::string list;
     for (const auto& u : bad) list += fmt::format(" --skip-target {}", u.index + 1);
-    msg += fmt::format("Go on without it (recorded in the journal):\n    {}{}", resume_command,
-                       list);
+    msg +=
+        fmt::format("Go on without it (recorded in the journal):\n    {}{}", resume_command, list);
   }
   throw InvalidArgument(msg);
 }
@@ -171,7 +171,8 @@ CollectFiles collectFiles(const CollectArgs& a) {
   CollectFiles f;
   f.resuming = !a.resume.empty();
   f.result = a.output;
-  f.dataset = a.dataset.empty() ? withSuffix(a.output, ".data.csv") : std::filesystem::path(a.dataset);
+  f.dataset =
+      a.dataset.empty() ? withSuffix(a.output, ".data.csv") : std::filesystem::path(a.dataset);
   f.journal = f.resuming ? std::filesystem::path(a.resume)
                          : (a.journal.empty() ? withSuffix(a.output, ".journal.jsonl")
                                               : std::filesystem::path(a.journal));
@@ -194,8 +195,7 @@ void checkTargets(const CollectArgs& a, PreparedRun& r) {
           "prints as 'target N of M')",
           n, r.protocol.targets.size()));
     if (r.contents->hasTarget(k))
-      throw InvalidArgument(
-          fmt::format("--skip-target {}: that target is already recorded", n));
+      throw InvalidArgument(fmt::format("--skip-target {}: that target is already recorded", n));
     if (!r.contents->isSkipped(k)) {
       r.contents->skipped.push_back(k);
       r.new_skips.push_back(k);
@@ -207,8 +207,7 @@ void checkTargets(const CollectArgs& a, PreparedRun& r) {
                  : fmt::format("--protocol {}", a.protocol);
   checkReachable(
       r.protocol, r.opt.safety.max_move_rad, r.opt.reorder_targets, skipped, source,
-      r.contents ? resumeCommand(r.journal_path, a.output, resumeExtra(a))
-                 : std::string());
+      r.contents ? resumeCommand(r.journal_path, a.output, resumeExtra(a)) : std::string());
 }
 
 }  // namespace aecal::cli

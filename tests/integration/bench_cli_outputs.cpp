@@ -55,9 +55,8 @@ struct Run {
 /// Runs `argv` with stdout and stderr kept apart (through files); stdin /dev/null.
 Run spawn(std::vector<std::string> argv) {
   static int counter = 0;
-  const fs::path base = fs::temp_directory_path() /
-                        ("aecal_out_run_" + std::to_string(::getpid()) + "_" +
-                         std::to_string(++counter));
+  const fs::path base = fs::temp_directory_path() / ("aecal_out_run_" + std::to_string(::getpid()) +
+                                                     "_" + std::to_string(++counter));
   const std::string out = base.string() + ".out", err = base.string() + ".err";
   std::vector<char*> cargv;
   for (auto& a : argv) cargv.push_back(a.data());
@@ -166,9 +165,10 @@ TEST_CASE("aecal export and report write to stdout with -o -", "[cli][outputs]")
   CHECK_FALSE(fs::exists(dir.path / "-"));
 }
 
-TEST_CASE("an output that is a symbolic link, a device, a FIFO or an open descriptor is never "
-          "replaced",
-          "[cli][outputs]") {
+TEST_CASE(
+    "an output that is a symbolic link, a device, a FIFO or an open descriptor is never "
+    "replaced",
+    "[cli][outputs]") {
   Scratch dir;
   const fs::path csv = dir.path / "d.csv";
   simulate(csv);
@@ -261,7 +261,8 @@ TEST_CASE("no output of a command lands on its input, its journal or another of 
     const Run rep = aecal({"report", result.string(), "-o", result.string()});
     CHECK(rep.status == 1);
     CHECK(contains(rep.err, "the report (-o) and the result (RESULT)"));
-    const Run named = aecal({"report", result.string(), "-o", (dir.path / "result.data.csv").string()});
+    const Run named =
+        aecal({"report", result.string(), "-o", (dir.path / "result.data.csv").string()});
     CHECK(named.status == 1);
     CHECK(contains(named.err, "the data set the result names"));
     const Run ex = aecal({"export", result.string(), "--format", "ros", "-o", result.string()});
@@ -271,7 +272,8 @@ TEST_CASE("no output of a command lands on its input, its journal or another of 
   }
   SECTION("collect: result, data set and journal are three files, none of them an input") {
     const std::string p = (dir.path / "p.json").string();
-    std::ofstream(p) << R"({"name": "p", "targets": [{"rotation_deg": [0, 20, 0], "ae_xz_mm": [0, 20]}]})";
+    std::ofstream(p)
+        << R"({"name": "p", "targets": [{"rotation_deg": [0, 20, 0], "ae_xz_mm": [0, 20]}]})";
     const std::string j = (dir.path / "j.jsonl").string(), jc = (dir.path / "j.csv").string(),
                       x = (dir.path / "x.json").string(), r = (dir.path / "r.json").string();
     const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
@@ -303,9 +305,9 @@ TEST_CASE("aecal collect finds output problems before the robot moves", "[cli][o
   Scratch dir;
   const std::string journal = (dir.path / "j.jsonl").string();
   SECTION("a data set name that is neither .csv nor .json") {
-    const Run r = aecal({"collect", "--sim", "-q", "--protocol", "quick", "--journal", journal,
-                         "--dataset", (dir.path / "x.txt").string(), "-o",
-                         (dir.path / "r.json").string()});
+    const Run r =
+        aecal({"collect", "--sim", "-q", "--protocol", "quick", "--journal", journal, "--dataset",
+               (dir.path / "x.txt").string(), "-o", (dir.path / "r.json").string()});
     CHECK(r.status == 1);
     CHECK(contains(r.err, "unknown extension '.txt'"));
   }
@@ -344,8 +346,8 @@ TEST_CASE("--resume of a complete journal says so and changes nothing in it", "[
   collect(dir.path);
   const fs::path journal = dir.path / "result.journal.jsonl";
   const std::string before = slurp(journal);
-  const Run r = aecal({"collect", "-q", "--resume", journal.string(), "-o",
-                       (dir.path / "again.json").string()});
+  const Run r = aecal(
+      {"collect", "-q", "--resume", journal.string(), "-o", (dir.path / "again.json").string()});
   INFO(r.err);
   REQUIRE(r.status == 0);
   CHECK(contains(r.err, "is complete"));
@@ -397,9 +399,10 @@ TEST_CASE("journal errors name the file, the line and what to do", "[cli][journa
   CHECK_FALSE(fs::exists(dir.path / "r2.json"));
 }
 
-TEST_CASE("a target no move can reach is refused when the protocol is read, and resume can skip "
-          "it",
-          "[cli][journal]") {
+TEST_CASE(
+    "a target no move can reach is refused when the protocol is read, and resume can skip "
+    "it",
+    "[cli][journal]") {
   Scratch dir;
   // 150 deg about z: more than one move may rotate (100.3 deg).
   const std::string far = (dir.path / "far.json").string();

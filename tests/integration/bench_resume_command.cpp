@@ -78,9 +78,10 @@ const char* kProtocol = R"({"name": "bench8", "targets": [
 
 }  // namespace
 
-TEST_CASE("after the AE board is pulled out, the pause gives bench advice and its resume "
-          "command works as printed off the default ports",
-          "[bench][resume]") {
+TEST_CASE(
+    "after the AE board is pulled out, the pause gives bench advice and its resume "
+    "command works as printed off the default ports",
+    "[bench][resume]") {
   Scratch dir;
   sim::SimConfig world;
   world.seed = 11;
@@ -98,14 +99,26 @@ TEST_CASE("after the AE board is pulled out, the pause gives bench advice and it
   io::writeTeach(teach, dir.path / "teach.json");
   std::ofstream(dir.path / "bench8.json") << kProtocol;
   const fs::path result = dir.path / "run" / "result.json";
-  test::Child first({AECAL_EXE, "collect", "--robot", "127.0.0.1", "--rtde-port",
-                     std::to_string(bench.servers.rtdePort()), "--secondary-port",
-                     std::to_string(bench.servers.secondaryPort()), "--dashboard-port",
-                     std::to_string(bench.servers.dashboardPort()), "--ae",
-                     (dir.path / "ae-board").string(), "--teach",
-                     (dir.path / "teach.json").string(), "--water-temp",
-                     std::to_string(water_c), "--protocol", (dir.path / "bench8.json").string(),
-                     "-o", result.string()},
+  test::Child first({AECAL_EXE,
+                     "collect",
+                     "--robot",
+                     "127.0.0.1",
+                     "--rtde-port",
+                     std::to_string(bench.servers.rtdePort()),
+                     "--secondary-port",
+                     std::to_string(bench.servers.secondaryPort()),
+                     "--dashboard-port",
+                     std::to_string(bench.servers.dashboardPort()),
+                     "--ae",
+                     (dir.path / "ae-board").string(),
+                     "--teach",
+                     (dir.path / "teach.json").string(),
+                     "--water-temp",
+                     std::to_string(water_c),
+                     "--protocol",
+                     (dir.path / "bench8.json").string(),
+                     "-o",
+                     result.string()},
                     false);
   // Off a terminal the progress prints a line per recorded observation.
   if (!first.waitFor("obs  2/8", 60s)) FAIL("no second observation:\n" << first.output());
@@ -130,7 +143,8 @@ TEST_CASE("after the AE board is pulled out, the pause gives bench advice and it
   const std::optional<int> resumed_status = resumed.wait(90s);
   INFO(resumed.output());
   REQUIRE(resumed_status == 0);
-  const collect::JournalContents j = collect::readJournal(dir.path / "run" / "result.journal.jsonl");
+  const collect::JournalContents j =
+      collect::readJournal(dir.path / "run" / "result.journal.jsonl");
   CHECK(j.ended);
   CHECK(j.observations.size() == 8);
   CHECK(j.context.at("rtde_port") == bench.servers.rtdePort());

@@ -151,9 +151,9 @@ struct Collector::Impl {
   std::deque<double> misses_mm;  ///< recent |found - expected| along the search axis
   std::vector<std::pair<double, double>> sigma_at_depth;  ///< fitted (depth, beam sigma) [mm]
   std::size_t fixed_targets = 0;  ///< targets of the protocol itself (before any were chosen)
-  std::vector<int> skipped;        ///< targets given up on (the journal's "skip" lines)
+  std::vector<int> skipped;       ///< targets given up on (the journal's "skip" lines)
   std::optional<std::size_t> current_target;  ///< the target being collected
-  std::string stop_reason;        ///< the target source's reason to finish
+  std::string stop_reason;                    ///< the target source's reason to finish
 
   // Per run() call.
   const std::atomic<bool>* stop_flag = nullptr;
@@ -652,8 +652,8 @@ CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressF
   try {
     if (!s.have_origin) s.alignOrigin();
     for (const std::size_t k : s.visitOrder()) {
-      bool done = std::find(s.skipped.begin(), s.skipped.end(), static_cast<int>(k)) !=
-                  s.skipped.end();
+      bool done =
+          std::find(s.skipped.begin(), s.skipped.end(), static_cast<int>(k)) != s.skipped.end();
       for (const auto& r : s.recorded)
         if (r.target == static_cast<int>(k)) done = true;
       if (!done) s.collectTarget(k);

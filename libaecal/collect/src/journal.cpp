@@ -477,8 +477,8 @@ JournalContents readJournal(const std::filesystem::path& path) {
       } else if (type == "skip") {
         const int target = j.at("target").get<int>();
         if (target < 0 || target >= static_cast<int>(c.protocol.targets.size()))
-          throw InvalidArgument(fmt::format("skip of target {}, which is not in the protocol",
-                                            target));
+          throw InvalidArgument(
+              fmt::format("skip of target {}, which is not in the protocol", target));
         if (!c.isSkipped(target)) c.skipped.push_back(target);
       } else if (type == "end") {
         c.ended = true;

@@ -44,9 +44,9 @@ std::optional<int> descriptorName(const fs::path& path) {
 /// What writing to a name means.
 struct Target {
   enum Kind { Stdout, Descriptor, Special, Regular } kind = Regular;
-  int fd = -1;                  ///< Stdout / Descriptor
-  fs::path file;                ///< Special: the name; Regular: the file to replace or create
-  std::optional<mode_t> mode;   ///< Regular: the mode of the file being replaced
+  int fd = -1;                 ///< Stdout / Descriptor
+  fs::path file;               ///< Special: the name; Regular: the file to replace or create
+  std::optional<mode_t> mode;  ///< Regular: the mode of the file being replaced
 };
 
 [[noreturn]] void refuse(const fs::path& path, const std::string& why) {

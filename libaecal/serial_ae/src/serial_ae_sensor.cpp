@@ -196,9 +196,9 @@ AeReading SerialAeSensor::read(std::chrono::milliseconds timeout) {
   }
   if (fd_ < 0) {
     if (!gone_reason_.empty()) {
-      throw IoError(fmt::format(
-          "AE board on {} is gone ({}): unplugged, or its USB cable or power lost",
-          options_.device, gone_reason_));
+      throw IoError(
+          fmt::format("AE board on {} is gone ({}): unplugged, or its USB cable or power lost",
+                      options_.device, gone_reason_));
     }
     throw IoError(fmt::format("AE board on {} is closed", options_.device));
   }

@@ -220,7 +220,8 @@ TEST_CASE("the device going away is an IoError, and reopen() works when it is ba
     CHECK(std::chrono::steady_clock::now() - t0 < 5s);  // detected, not waited out
     CHECK_FALSE(sensor.isOpen());
     CHECK_THROWS_AS(sensor.read(100ms), IoError);
-    CHECK_THROWS_WITH(sensor.read(100ms), Catch::Contains("is gone") && Catch::Contains("unplugged"));
+    CHECK_THROWS_WITH(sensor.read(100ms),
+                      Catch::Contains("is gone") && Catch::Contains("unplugged"));
   }
 
   SECTION("replug onto a new path: reopen(path)") {

@@ -45,9 +45,9 @@ std::vector<std::size_t> protocolVisitOrder(const Protocol& protocol, std::size_
 /// (the origin's, or the previous target's that is not skipped) is larger than one move may
 /// rotate, so its approach would be refused at every try.
 struct UnreachableTarget {
-  std::size_t index = 0;       ///< protocol index
-  double step_rad = 0;         ///< the rotation its approach needs [rad]
-  std::string from;            ///< "the origin" or "target N (label)"
+  std::size_t index = 0;  ///< protocol index
+  double step_rad = 0;    ///< the rotation its approach needs [rad]
+  std::string from;       ///< "the origin" or "target N (label)"
 };
 
 /// The unreachable targets of `protocol` (all of them fixed) for a largest single rotation of

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
-/// aecal::io umbrella header: data sets (CSV + sidecar, JSON), results, protocols, SHA-256, the output policy.
-/// The formats are specified in docs/formats.md.
+/// aecal::io umbrella header: data sets (CSV + sidecar, JSON), results, protocols, SHA-256, the
+/// output policy. The formats are specified in docs/formats.md.
 
 #include "aecal/io/dataset_io.hpp"
 #include "aecal/io/export.hpp"
