@@ -438,7 +438,7 @@ JournalContents readJournal(const std::filesystem::path& path) {
         if (!c.context.is_object())
           throw InvalidArgument(fmt::format(
               "the header's \"context\" is {}, not an object (aecal writes an object: the "
-              "world, devices and simulator config); restore it, or start a new collection",
+              "world, devices and simulator config)",
               c.context.type_name()));
         for (std::size_t k = 0; k < c.protocol.targets.size(); ++k)
           checkLabel(c.protocol.targets[k].label, fmt::format("protocol target {}", k + 1));

@@ -288,9 +288,7 @@ void CommandFiles::check() const {
       if (!sameFile(ids[i], ids[j])) continue;
       // The one written is an output; the one destroyed an input, the journal or an output.
       if (writer->kind != Kind::Output && victim->kind == Kind::Output) std::swap(writer, victim);
-      const char* what = victim->kind == Kind::Input     ? ", which this command reads"
-                         : victim->kind == Kind::Journal ? ", the journal of this run"
-                                                         : "";
+      const char* what = victim->kind == Kind::Input ? ", which this command reads," : "";
       throw InvalidArgument(fmt::format(
           "{} and {}{} are the same file '{}': writing {} would destroy it. Nothing was written; "
           "give them different names",
