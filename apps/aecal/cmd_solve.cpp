@@ -103,11 +103,11 @@ void printResiduals(const aecal::CalibrationResult& r) {
   std::vector<double> sorted = in;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
                    sorted.end());
-  fmt::print(
-      "residuals |B X p - P| [mm] over {} inliers: RMS {:.3f}, median {:.3f}; largest "
-      "{:.3f} (observation {})\n",
-      in.size(), std::sqrt(ss / static_cast<double>(in.size())), sorted[sorted.size() / 2], *worst,
-      static_cast<std::size_t>(worst - r.residuals_mm.begin()));
+  fmt::print(g_human,
+             "residuals |B X p - P| [mm] over {} inliers: RMS {:.3f}, median {:.3f}; largest "
+             "{:.3f} (observation {})\n",
+             in.size(), std::sqrt(ss / static_cast<double>(in.size())), sorted[sorted.size() / 2],
+             *worst, static_cast<std::size_t>(worst - r.residuals_mm.begin()));
   if (!r.rejected.empty()) {
     std::string list;
     for (std::size_t i : r.rejected) list += (list.empty() ? "" : ", ") + std::to_string(i);
@@ -182,10 +182,10 @@ void run(const SolveArgs& a) {
       fmt::print(g_human, "pixel spacing [mm/px]: lateral {:.6f}, axial {:.6f}\n", r.scale.x(),
                  r.scale.y());
     } else {
-      fmt::print(
-          "scale: lateral {:.6f}, axial {:.6f} (axial {:+.2f} %: an SOS error of that "
-          "size)\n",
-          r.scale.x(), r.scale.y(), 100.0 * (r.scale.y() - 1.0));
+      fmt::print(g_human,
+                 "scale: lateral {:.6f}, axial {:.6f} (axial {:+.2f} %: an SOS error of that "
+                 "size)\n",
+                 r.scale.x(), r.scale.y(), 100.0 * (r.scale.y() - 1.0));
     }
   }
   printResiduals(r);

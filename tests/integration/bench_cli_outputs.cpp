@@ -193,10 +193,14 @@ TEST_CASE(
     const Run r = aecal({"solve", csv.string(), "-o", "/dev/fd/1"});
     INFO(r.err);
     REQUIRE(r.status == 0);
-    // The summary and then the JSON, in the order written.
+    // The summary, the JSON, then "result written to /dev/fd/1", in the order written.
     const auto brace = r.out.find("\n{");
+    const auto end = r.out.rfind("\n}\n");
     REQUIRE(brace != std::string::npos);
-    CHECK(nlohmann::json::parse(r.out.substr(brace)).at("format") == "aecal-result");
+    REQUIRE(end != std::string::npos);
+    CHECK(nlohmann::json::parse(r.out.substr(brace, end + 3 - brace)).at("format") ==
+          "aecal-result");
+    CHECK(contains(r.out.substr(end), "result written to /dev/fd/1"));
     CHECK(contains(r.out.substr(0, brace), "X = tool_T_image"));
   }
   SECTION("a FIFO: written directly, still a FIFO") {
