@@ -73,7 +73,7 @@ struct ChecksummedDataset {
 };
 
 /// readDataset and datasetSha256 in one pass: each file is read once and hashed on a second
-/// thread while its text is parsed, so on two cores the checksum costs no wall time
+/// thread while its text is parsed, off the critical path when a second core is free
 /// (docs/benchmarks.md "Input checksum"). Errors as readDataset.
 ChecksummedDataset readDatasetChecksummed(const std::filesystem::path& path);
 
