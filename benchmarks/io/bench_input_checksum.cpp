@@ -51,8 +51,8 @@ int main(int argc, char** argv) {
     const aecal::io::ChecksummedDataset d = aecal::io::readDatasetChecksummed(csv);
     sink += d.dataset.observations.size() + d.sha256.size();
   });
-  fmt::print("{} observations, CSV {:.1f} MB, median of {} runs (sink {})\n", n, bytes / 1e6, reps,
-             sink);
+  fmt::print("{} observations, CSV {:.1f} MB, median of {} runs (sink {})\n", n,
+             static_cast<double>(bytes) / 1e6, reps, sink);
   fmt::print("read only                          {:7.3f} s\n", read_s);
   fmt::print("read, then hash the files again    {:7.3f} s  (+{:.1f} %)\n", after_s,
              100.0 * (after_s / read_s - 1.0));
