@@ -345,7 +345,7 @@ TEST_CASE("a collection killed while creating its journal leaves none, or one wi
   CHECK(again.status == 0);
 }
 
-TEST_CASE("--resume of a complete journal says so and changes nothing in it", "[cli][journal]") {
+TEST_CASE("aecal collect --resume of a complete journal says so and changes nothing in it", "[cli][journal]") {
   Scratch dir;
   collect(dir.path);
   const fs::path journal = dir.path / "result.journal.jsonl";
