@@ -24,6 +24,19 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+# ccache when it is installed and no launcher is given (-DAECAL_CCACHE=OFF to turn it off): a
+# rebuild of unchanged files is then a cache hit. pch_defines,time_macros let it cache the
+# test files that use the precompiled header (AECAL_TEST_PCH).
+option(AECAL_CCACHE "Compile through ccache when it is found" ON)
+if(AECAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(AECAL_CCACHE_PROGRAM ccache)
+  if(AECAL_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_SLOPPINESS=pch_defines,time_macros ${AECAL_CCACHE_PROGRAM})
+    message(STATUS "aecal: compiling through ${AECAL_CCACHE_PROGRAM}")
+  endif()
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -55,6 +68,33 @@ if(AECAL_BUILD_TOOLS AND EXISTS ${PROJECT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)
 endif()
 
+# The Python module (docs/python.md). AUTO: built where pybind11 and a Python with its
+# development files are found; ON: required; OFF: not built.
+set(AECAL_BUILD_PYTHON AUTO CACHE STRING "Build the Python module aecal: AUTO, ON or OFF")
+set_property(CACHE AECAL_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
+if(NOT AECAL_BUILD_PYTHON STREQUAL "OFF" AND TARGET aecal::ceres AND TARGET aecal::io)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    # Debian's interpreter: the one python3-numpy and pybind11-dev (scripts/install-deps.sh)
+    # belong to, rather than whichever python3 (pyenv, venv) is first on PATH.
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python the module is built for")
+  endif()
+  if(AECAL_BUILD_PYTHON STREQUAL "ON")
+    set(_aecal_py_required REQUIRED)
+  endif()
+  find_package(Python 3.8 COMPONENTS Interpreter Development.Module ${_aecal_py_required})
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.6 CONFIG ${_aecal_py_required})
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    message(STATUS "aecal: building the Python module for ${Python_EXECUTABLE} (pybind11 ${pybind11_VERSION})")
+    add_subdirectory(python)
+  else()
+    message(STATUS "aecal: no Python module (needs pybind11-dev and python3-dev; "
+      "scripts/install-deps.sh --test installs them)")
+  endif()
+endif()
+
 if(AECAL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(benchmarks)
@@ -73,3 +113,11 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/aecalConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/aecalConfig.cmake ${PROJECT_BINARY_DIR}/aecalConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aecal)
+
+# What the build costs (measured: docs/benchmarks.md "Build time"), so that nobody stares at a
+# silent terminal wondering.
+message(STATUS "aecal: 'cmake --build --preset demo' builds the aecal command only: about 50 "
+  "files, 10 CPU-minutes, so 5-6 minutes on 2 cores (README command 1)")
+message(STATUS "aecal: 'cmake --build --preset release' builds everything (about 140 files: "
+  "libraries, tools, tests, benchmarks, the paper's programs, the Python module): several times "
+  "that. The build prints its progress in per cent")

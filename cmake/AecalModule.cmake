@@ -29,12 +29,37 @@ function(aecal_module)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
+# One precompiled header for every test executable (AECAL_TEST_PCH): Catch2's single header,
+# Eigen's Core and Geometry and the standard headers most tests include. Built once, on a tiny
+# anchor target, and reused by each aecal_test target (REUSE_FROM), so each test file no longer
+# parses them (docs/benchmarks.md "Build time"). The tests must then compile with the same
+# flags, which aecal_test gives them; a test that defines CATCH_CONFIG_* or EIGEN_* before its
+# includes would not see its macro take effect, so none does.
+option(AECAL_TEST_PCH "Precompile Catch2, Eigen and std headers once for all tests" ON)
+function(aecal_test_pch)
+  if(TARGET aecal_test_pch)
+    return()
+  endif()
+  set(anchor ${PROJECT_BINARY_DIR}/aecal_test_pch.cpp)
+  if(NOT EXISTS ${anchor})
+    file(WRITE ${anchor} "// Anchor of the tests' precompiled header (cmake/AecalModule.cmake).\n")
+  endif()
+  add_library(aecal_test_pch STATIC ${anchor})
+  target_link_libraries(aecal_test_pch PRIVATE aecal_test_support Catch2::Catch2 aecal_warnings)
+  target_precompile_headers(aecal_test_pch PRIVATE <catch2/catch.hpp> <Eigen/Core>
+    <Eigen/Geometry> <cmath> <filesystem> <random> <string> <vector>)
+endfunction()
+
 # aecal_test(NAME <name> SOURCES ... LIBS ...): one Catch2 executable, tests discovered by ctest.
 function(aecal_test)
   cmake_parse_arguments(T "" "NAME" "SOURCES;LIBS" ${ARGN})
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} aecal_test_support Catch2::Catch2WithMain
     aecal_warnings)
+  if(AECAL_TEST_PCH)
+    aecal_test_pch()
+    target_precompile_headers(${T_NAME} REUSE_FROM aecal_test_pch)
+  endif()
   # A TEST_CASE name that ctest splits or Catch2 misreads fails the build (CheckTestNames.cmake)
   # rather than becoming ctest entries that run nothing; --warn NoTests makes an entry that
   # still matches no test case fail instead of passing. tools/check-test-count checks the

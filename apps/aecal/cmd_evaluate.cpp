@@ -16,6 +16,7 @@
 
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/evaluation.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/io.hpp"
@@ -93,73 +94,26 @@ Inputs readInputs(const EvaluateArgs& a) {
     }
   }
   for (const auto& file : a.data) addData(file);
-  if (in.calibrations.empty()) {
-    throw aecal::InvalidArgument(
-        "no calibration result given: pass result files (from 'aecal solve -o R.json') after "
-        "--calib");
-  }
-  if (in.datasets.empty()) {
-    throw aecal::InvalidArgument(
-        "no data set given: pass one or more data sets (.csv with its .meta.json sidecar, or "
-        ".json) after the calibrations");
-  }
-  for (std::size_t b = 0; b < in.datasets.size(); ++b) {
-    if (in.datasets[b].observations.size() < 2) {
-      throw aecal::InvalidArgument(fmt::format(
-          "data set '{}' has {} observation(s); reconstruction precision needs at least 2",
-          in.data_names[b].file, in.datasets[b].observations.size()));
-    }
-  }
   return in;
 }
 
-std::vector<std::string> warningsFor(const Inputs& in) {
-  std::vector<std::string> w;
-  for (std::size_t a = 0; a < in.calibrations.size(); ++a) {
-    const auto& s = in.calibrations[a].summary;
-    if (!s.usable()) {
-      w.push_back(
-          fmt::format("calibration '{}' is not usable (solver {}: {}); its rows are shown "
-                      "for reference only",
-                      in.calib_names[a].file, s.solver, s.termination));
-    }
-  }
-  for (std::size_t b = 0; b < in.datasets.size(); ++b) {
-    if (in.datasets[b].unit != aecal::PointUnit::Pixel) continue;
-    for (std::size_t a = 0; a < in.calibrations.size(); ++a) {
-      if (!in.calibrations[a].scale_estimated) {
-        w.push_back(fmt::format(
-            "data set '{}' is in pixels but calibration '{}' has no estimated scale (solve "
-            "with --scale); its RP there is not in mm",
-            in.data_names[b].file, in.calib_names[a].file));
-      }
-    }
-  }
-  return w;
+std::vector<std::string> names(const std::vector<Named>& v) {
+  std::vector<std::string> out;
+  for (const auto& n : v) out.push_back(n.file);
+  return out;
 }
 
 void runEvaluate(const EvaluateArgs& args) {
   const Inputs in = readInputs(args);
-  std::vector<std::vector<aecal::Observation>> obs;
-  for (const auto& d : in.datasets) obs.push_back(d.observations);
-  const Eigen::MatrixXd table = aecal::crossEvaluationMm(in.calibrations, obs);
+  // The computation and its warnings: aecal/core/evaluation.hpp (shared with Python).
+  const aecal::Evaluation ev = aecal::evaluateCalibrations(
+      in.calibrations, names(in.calib_names), in.datasets, names(in.data_names));
+  const Eigen::MatrixXd& table = ev.norm_rp_mm;
   const aecal::ProbeGeometry& probe = in.datasets.front().probe;
   const auto corners = probe.corners();
   const char* corner_names[] = {"A", "B", "C", "D"};
-
-  // Repeatability over the usable calibrations only: an unobservable result's X is the
-  // identity placeholder and would swamp the spread.
-  std::vector<Eigen::Isometry3d> Xs;
-  for (const auto& c : in.calibrations) {
-    if (c.summary.usable()) Xs.push_back(c.tool_T_image);
-  }
-  std::optional<Eigen::Vector4d> repeatability;
-  if (Xs.size() >= 2) repeatability = aecal::cornerRepeatabilityMm(Xs, probe);
-  std::vector<std::string> warnings = warningsFor(in);
-  if (Xs.size() < in.calibrations.size() && in.calibrations.size() >= 2) {
-    warnings.push_back(fmt::format("corner repeatability uses the {} usable calibrations of {}",
-                                   Xs.size(), in.calibrations.size()));
-  }
+  const std::optional<Eigen::Vector4d>& repeatability = ev.corner_repeatability_mm;
+  const std::vector<std::string>& warnings = ev.warnings;
 
   if (args.json) {
     nlohmann::json j;
@@ -185,7 +139,7 @@ void runEvaluate(const EvaluateArgs& args) {
       nlohmann::json row = nlohmann::json::array(), rp_row = nlohmann::json::array();
       for (std::size_t b = 0; b < in.datasets.size(); ++b) {
         row.push_back(table(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)));
-        const Eigen::Vector3d rp = aecal::reconstructionPrecisionMm(obs[b], in.calibrations[a]);
+        const Eigen::Vector3d& rp = ev.rp_mm[a][b];
         rp_row.push_back({rp.x(), rp.y(), rp.z()});
       }
       j["norm_rp_mm"].push_back(row);
@@ -205,18 +159,14 @@ void runEvaluate(const EvaluateArgs& args) {
       j["corner_repeatability_mm"] = nullptr;
     }
     j["truth_errors"] = nlohmann::json::array();
-    for (std::size_t b = 0; b < in.datasets.size(); ++b) {
-      if (!in.datasets[b].truth) continue;
-      for (std::size_t a = 0; a < in.calibrations.size(); ++a) {
-        const auto e = aecal::compareToTruth(in.calibrations[a].tool_T_image,
-                                             in.datasets[b].truth->tool_T_image, probe);
-        j["truth_errors"].push_back(
-            {{"calibration", in.calib_names[a].file},
-             {"dataset", in.data_names[b].file},
-             {"rotation_deg", e.rotation_deg},
-             {"translation_mm", e.translation_mm},
-             {"corner_mm", {e.corner_mm(0), e.corner_mm(1), e.corner_mm(2), e.corner_mm(3)}}});
-      }
+    for (const aecal::TruthComparison& t : ev.truth_errors) {
+      const aecal::TruthErrors& e = t.errors;
+      j["truth_errors"].push_back(
+          {{"calibration", in.calib_names[t.calibration].file},
+           {"dataset", in.data_names[t.dataset].file},
+           {"rotation_deg", e.rotation_deg},
+           {"translation_mm", e.translation_mm},
+           {"corner_mm", {e.corner_mm(0), e.corner_mm(1), e.corner_mm(2), e.corner_mm(3)}}});
     }
     j["warnings"] = warnings;
     fmt::print("{}\n", j.dump(2));
@@ -245,7 +195,7 @@ void runEvaluate(const EvaluateArgs& args) {
     fmt::print(
         "\nCorner repeatability over {} calibrations [mm] (norm of the per-axis std of "
         "X_k c in the tool frame;\ncorners from the probe of {}):\n",
-        Xs.size(), in.data_names.front().name);
+        ev.usable_calibrations, in.data_names.front().name);
     for (int c = 0; c < 4; ++c) {
       const auto& p = corners[static_cast<std::size_t>(c)];
       fmt::print("  {} ({:g}, 0, {:g}): {:.3f}\n", corner_names[c], p.x(), p.z(),
@@ -254,22 +204,16 @@ void runEvaluate(const EvaluateArgs& args) {
   } else {
     fmt::print("\n(Corner repeatability needs at least 2 usable calibrations.)\n");
   }
-  bool truth_header = false;
-  for (std::size_t b = 0; b < in.datasets.size(); ++b) {
-    if (!in.datasets[b].truth) continue;
-    if (!truth_header) {
-      fmt::print("\nErrors against the ground truth stored in the data set:\n");
-      truth_header = true;
-    }
-    for (std::size_t a = 0; a < in.calibrations.size(); ++a) {
-      const auto e = aecal::compareToTruth(in.calibrations[a].tool_T_image,
-                                           in.datasets[b].truth->tool_T_image, probe);
-      fmt::print(
-          "  {} vs {}: rotation {:.4f} deg, translation {:.3f} mm, corners A-D {:.3f} "
-          "{:.3f} {:.3f} {:.3f} mm\n",
-          in.calib_names[a].name, in.data_names[b].name, e.rotation_deg, e.translation_mm,
-          e.corner_mm(0), e.corner_mm(1), e.corner_mm(2), e.corner_mm(3));
-    }
+  if (!ev.truth_errors.empty()) {
+    fmt::print("\nErrors against the ground truth stored in the data set:\n");
+  }
+  for (const aecal::TruthComparison& t : ev.truth_errors) {
+    const aecal::TruthErrors& e = t.errors;
+    fmt::print(
+        "  {} vs {}: rotation {:.4f} deg, translation {:.3f} mm, corners A-D {:.3f} "
+        "{:.3f} {:.3f} {:.3f} mm\n",
+        in.calib_names[t.calibration].name, in.data_names[t.dataset].name, e.rotation_deg,
+        e.translation_mm, e.corner_mm(0), e.corner_mm(1), e.corner_mm(2), e.corner_mm(3));
   }
   std::fflush(stdout);
   for (const auto& m : warnings) fmt::print(stderr, "aecal evaluate: warning: {}\n", m);

@@ -1,9 +1,6 @@
 // aecal export: write a calibration where navigation software reads it (PLUS, 3D Slicer / ITK,
 // ROS). The result JSON stays the canonical record; each export is read back and compared with
 // X before the command reports success. Formats: aecal/io/export.hpp, docs/formats.md.
-#include <chrono>
-#include <cmath>
-#include <ctime>
 #include <string>
 #include <vector>
 
@@ -30,50 +27,6 @@ struct ExportArgs {
   std::string child = "us_image";
 };
 
-std::string nowPlusDate() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  localtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y.%m.%d %H:%M:%S", &tm);
-  return buf;
-}
-
-double rmsMm(const std::vector<double>& r) {
-  if (r.empty()) return 0.0;
-  double s = 0;
-  for (double v : r) s += v * v;
-  return std::sqrt(s / static_cast<double>(r.size()));
-}
-
-aecal::io::PlusImageGeometry plusGeometry(const ExportArgs& a, const aecal::CalibrationResult& r) {
-  aecal::io::PlusImageGeometry g;
-  if (!a.spacing.empty()) {
-    g.spacing_x_mm_per_px = a.spacing[0];
-    g.spacing_z_mm_per_px = a.spacing.size() > 1 ? a.spacing[1] : a.spacing[0];
-  } else if (r.scale_estimated) {
-    // A pixel data set solved with --scale: the estimated scale is the pixel spacing.
-    g.spacing_x_mm_per_px = r.scale(0);
-    g.spacing_z_mm_per_px = r.scale(1);
-  } else {
-    throw aecal::InvalidArgument(
-        "--format plus needs the image's pixel spacing: pass --spacing SX[,SZ] in mm/px (the "
-        "result has no estimated scale to take it from)");
-  }
-  if (a.image_size.size() != 2) {
-    throw aecal::InvalidArgument("--format plus needs --image-size W,H in pixels");
-  }
-  g.width_px = a.image_size[0];
-  g.height_px = a.image_size[1];
-  g.origin_u_px = (g.width_px - 1) / 2.0;
-  g.origin_v_px = 0.0;
-  if (a.origin_px.size() == 2) {
-    g.origin_u_px = a.origin_px[0];
-    g.origin_v_px = a.origin_px[1];
-  }
-  return g;
-}
-
 void runExport(const ExportArgs& a) {
   const bool to_stdout = a.output.empty() || aecal::io::isStandardOutput(a.output);
   aecal::io::CommandFiles files;  // never the result itself (docs/cli.md "Output files")
@@ -82,46 +35,20 @@ void runExport(const ExportArgs& a) {
   files.check();
   if (!to_stdout) aecal::io::checkOutputWritable(a.output, "the export (-o)");
   const aecal::CalibrationResult r = aecal::io::readResult(a.result);
-  if (!r.observability.observable || !r.summary.usable()) {
-    throw aecal::InvalidArgument(fmt::format(
-        "{} holds no usable calibration (observability: {}; solver: {}); solve again with more "
-        "varied poses before exporting",
-        a.result, r.observability.verdict, r.summary.termination));
-  }
-  const Eigen::Isometry3d& X = r.tool_T_image;
-  const aecal::io::RosFrames frames{a.parent, a.child};
-  const std::string source = to_stdout ? "<stdout>" : a.output;
-  std::string text;
-  Eigen::Isometry3d back;
-  if (a.format == "plus") {
-    const auto g = plusGeometry(a, r);
-    text = aecal::io::plusTransformElement(X, g, rmsMm(r.residuals_mm), nowPlusDate());
-    back = aecal::io::tool_T_imageFromPlus(text, g, source);
-  } else if (a.format == "tfm") {
-    text = aecal::io::itkTransformFile(X);
-    back = aecal::io::tool_T_imageFromItk(text, source);
-  } else if (a.format == "ros") {
-    text = aecal::io::rosStaticTransformYaml(X, frames);
-    back = aecal::io::tool_T_imageFromRosYaml(text, source);
-  } else {  // urdf (CLI11 checks the set)
-    text = aecal::io::urdfJointSnippet(X, frames);
-    back = aecal::io::tool_T_imageFromUrdf(text, source);
-  }
-  // Shortest round-trip numbers plus a few operations: 1e-9 mm / rad is far above the rounding
-  // and far below anything that matters on a probe.
-  const double diff = (back.matrix() - X.matrix()).cwiseAbs().maxCoeff();
-  if (diff > 1e-9) {
-    throw aecal::Error(
-        fmt::format("internal: the {} export reads back {} away from X; please "
-                    "report this with {}",
-                    a.format, diff, a.result));
-  }
+  aecal::io::ExportOptions o;
+  o.format = a.format;
+  o.spacing_mm_per_px = a.spacing;
+  o.image_size_px = a.image_size;
+  o.origin_px = a.origin_px;
+  o.frames = {a.parent, a.child};
+  // Built and read back against X by the library (aecal/io/export.hpp).
+  const std::string text = aecal::io::exportCalibration(r, o, a.result);
   if (to_stdout) {
     aecal::io::writeOutputFile(std::string(aecal::io::kStandardOutput), text);
   } else {
     aecal::io::writeExportFile(a.output, text);
-    fmt::print(stderr, "aecal export: wrote {} ({}; read back within {:.1e})\n", a.output, a.format,
-               diff);
+    fmt::print(stderr, "aecal export: wrote {} ({}; read back within 1e-9 of X)\n", a.output,
+               a.format);
   }
 }
 

@@ -18,8 +18,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "aecal/ceres/bootstrap.hpp"
 #include "aecal/ceres/pipeline.hpp"
+#include "aecal/ceres/solve_options.hpp"
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/metrics.hpp"
@@ -33,17 +33,9 @@ namespace fs = std::filesystem;
 
 struct SolveArgs {
   std::string data;
-  std::string solver = "auto";
-  bool scale = false;
-  std::string robust = "none";
-  double robust_scale = 3.0;
-  std::string frame = "image";
-  std::string init = "closed-form";
-  std::string sigma;
-  std::string outliers = "auto";
-  int bootstrap = 0;
-  bool leave_one_out = false;
-  unsigned long long seed = 1;
+  aecal::SolveOptions opt;        ///< the solve itself (aecal/ceres/solve_options.hpp)
+  std::string init = "closed-form";  ///< identity, closed-form or a result file
+  std::string sigma;                 ///< LAT,ELEV,AX [mm]
   std::string output;
   bool json = false;  ///< the result JSON on standard output
 };
@@ -51,32 +43,6 @@ struct SolveArgs {
 /// Where the human-readable summary goes: stdout, or stderr when the result JSON goes there
 /// (--json, -o -), so a script reads clean JSON.
 std::FILE* g_human = stdout;
-
-aecal::NoiseSigmas parseSigma(const std::string& text) {
-  aecal::NoiseSigmas s;
-  std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw aecal::InvalidArgument("--sigma '" + text + "': '" + item +
-                                   "' is not a number; give three sigmas in mm as LAT,ELEV,AX, "
-                                   "e.g. --sigma 0.1,0.3,0.05");
-    }
-  }
-  if (v.size() != 3) {
-    throw aecal::InvalidArgument("--sigma '" + text + "' has " + std::to_string(v.size()) +
-                                 " values; give three in mm as LAT,ELEV,AX, e.g. 0.1,0.3,0.05");
-  }
-  s = {v[0], v[1], v[2]};
-  std::string why;
-  if (!s.isValid(&why)) throw aecal::InvalidArgument("--sigma: " + why);
-  return s;
-}
 
 void printMatrix(const Eigen::Isometry3d& X) {
   for (int r = 0; r < 3; ++r) {
@@ -132,31 +98,21 @@ void run(const SolveArgs& a) {
   aecal::io::ChecksummedDataset loaded = aecal::io::readDatasetChecksummed(a.data);
   const aecal::Dataset& d = loaded.dataset;
 
-  aecal::PipelineOptions o;
-  o.solver = *aecal::solverKindFromString(a.solver);
-  o.estimate_scale = a.scale;
-  if (a.robust == "huber") o.refine.loss = aecal::RobustLoss::Huber;
-  if (a.robust == "cauchy") o.refine.loss = aecal::RobustLoss::Cauchy;
-  o.refine.loss_scale = a.robust_scale;
-  o.refine.frame = a.frame == "base" ? aecal::ResidualFrame::Base : aecal::ResidualFrame::Image;
-  if (!a.sigma.empty()) o.refine.sigma = parseSigma(a.sigma);
-  if (a.outliers == "ransac") o.outliers = aecal::OutlierPolicy::Always;
-  if (a.outliers == "keep") o.outliers = aecal::OutlierPolicy::Never;
-  o.ransac.seed = a.seed;
-  if (a.init == "identity") {
-    o.init = aecal::InitKind::Identity;
-  } else if (a.init == "closed-form") {
-    o.init = aecal::InitKind::ClosedForm;
+  aecal::SolveOptions opt = a.opt;
+  if (!a.sigma.empty()) opt.sigma = aecal::parseNoiseSigmas(a.sigma);
+  if (a.init == "identity" || a.init == "closed-form") {
+    opt.init = a.init;
   } else {
     if (!fs::exists(a.init)) {
       throw aecal::IoError("--init '" + a.init +
                            "': not 'identity', 'closed-form' or an existing result file");
     }
-    o.init = aecal::InitKind::Given;
-    o.initial_tool_T_image = aecal::io::readResult(a.init).tool_T_image;
+    opt.init = "given";
+    opt.init_tool_T_image = aecal::io::readResult(a.init).tool_T_image;
   }
 
-  aecal::CalibrationResult r = aecal::calibrate(d, o);
+  aecal::SolveOutcome outcome = aecal::solveDataset(d, opt);
+  aecal::CalibrationResult& r = outcome.result;
   r.input_sha256 = std::move(loaded.sha256);
 
   const char* unit = d.unit == aecal::PointUnit::Pixel ? "px" : "mm";
@@ -194,36 +150,29 @@ void run(const SolveArgs& a) {
   }
 
   nlohmann::json extra = nlohmann::json::object();
-  extra["provenance"] = {{"command", "aecal solve"}, {"data", a.data},     {"solver", a.solver},
-                         {"init", a.init},           {"robust", a.robust}, {"frame", a.frame}};
-  if (r.summary.converged && (a.bootstrap > 0 || a.leave_one_out)) {
-    aecal::RefineOptions ro = o.refine;
-    ro.estimate_scale = r.scale_estimated;
-    ro.probe = d.probe;
-    if (a.bootstrap > 0) {
-      const aecal::CornerSpread b =
-          aecal::bootstrapRefine(d.observations, r, ro, a.bootstrap, a.seed);
-      fmt::print(g_human, "bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,
-                 b.failed_solves, vec4(b.corner_sigma_mm));
-      extra["bootstrap"] = {{"resamples", a.bootstrap},
-                            {"failed", b.failed_solves},
-                            {"seed", a.seed},
-                            {"corner_sigma_mm", std::vector<double>(b.corner_sigma_mm.data(),
-                                                                    b.corner_sigma_mm.data() + 4)}};
-    }
-    if (a.leave_one_out) {
-      const aecal::CornerSpread j = aecal::leaveOneOutRefine(d.observations, r, ro);
-      fmt::print(g_human, "leave-one-out corner sigma ({} solves) [mm]: {}\n", j.solves,
-                 vec4(j.corner_sigma_mm));
-      extra["leave_one_out"] = {
-          {"solves", j.solves},
-          {"corner_sigma_mm",
-           std::vector<double>(j.corner_sigma_mm.data(), j.corner_sigma_mm.data() + 4)}};
-    }
+  extra["provenance"] = {{"command", "aecal solve"}, {"data", a.data},     {"solver", opt.solver},
+                         {"init", a.init},           {"robust", opt.robust}, {"frame", opt.frame}};
+  if (outcome.bootstrap) {
+    const aecal::CornerSpread& b = *outcome.bootstrap;
+    fmt::print(g_human, "bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,
+               b.failed_solves, vec4(b.corner_sigma_mm));
+    extra["bootstrap"] = {{"resamples", opt.bootstrap},
+                          {"failed", b.failed_solves},
+                          {"seed", opt.seed},
+                          {"corner_sigma_mm", std::vector<double>(b.corner_sigma_mm.data(),
+                                                                  b.corner_sigma_mm.data() + 4)}};
   }
-  if (d.truth) {
-    const aecal::TruthErrors e =
-        aecal::compareToTruth(r.tool_T_image, d.truth->tool_T_image, d.probe);
+  if (outcome.leave_one_out) {
+    const aecal::CornerSpread& j = *outcome.leave_one_out;
+    fmt::print(g_human, "leave-one-out corner sigma ({} solves) [mm]: {}\n", j.solves,
+               vec4(j.corner_sigma_mm));
+    extra["leave_one_out"] = {
+        {"solves", j.solves},
+        {"corner_sigma_mm",
+         std::vector<double>(j.corner_sigma_mm.data(), j.corner_sigma_mm.data() + 4)}};
+  }
+  if (outcome.truth_errors) {
+    const aecal::TruthErrors& e = *outcome.truth_errors;
     fmt::print(g_human,
                "true errors: rotation {:.4f} deg, translation {:.4f} mm, corners [mm] {}\n",
                e.rotation_deg, e.translation_mm, vec4(e.corner_mm));
@@ -254,24 +203,24 @@ void run(const SolveArgs& a) {
            "it.");
        sub->add_option("data", a->data, "Data set (.csv with its .meta.json sidecar, or .json)")
            ->required();
-       sub->add_option("--solver", a->solver,
+       sub->add_option("--solver", a->opt.solver,
                        "auto: closed form -> RANSAC if outliers are suspected -> Ceres "
                        "(default);\nclosed-form: linear, no guess; gd: the paper's gradient "
                        "descent; ceres: Ceres alone")
            ->check(CLI::IsMember({"auto", "closed-form", "gd", "ceres"}))
            ->capture_default_str();
-       sub->add_flag("--scale", a->scale,
+       sub->add_flag("--scale", a->opt.scale,
                      "Also estimate the lateral and axial scale of p (an SOS error shows as the "
                      "axial scale;\nalways on for pixel data, where it is the pixel spacing)");
-       sub->add_option("--robust", a->robust,
+       sub->add_option("--robust", a->opt.robust,
                        "Robust loss on each observation: none, huber or cauchy")
            ->check(CLI::IsMember({"none", "huber", "cauchy"}))
            ->capture_default_str();
-       sub->add_option("--robust-scale", a->robust_scale,
+       sub->add_option("--robust-scale", a->opt.robust_scale,
                        "Where the robust loss bends, in sigmas of the whitened residual")
            ->check(CLI::PositiveNumber)
            ->capture_default_str();
-       sub->add_option("--frame", a->frame,
+       sub->add_option("--frame", a->opt.frame,
                        "Residual frame: image (whitened by --sigma; efficient) or base (|B X p - "
                        "P|, the paper's)")
            ->check(CLI::IsMember({"image", "base"}))
@@ -283,18 +232,18 @@ void run(const SolveArgs& a) {
        sub->add_option("--sigma", a->sigma,
                        "Image noise 1-sigma LAT,ELEV,AX in mm (default 0.1,0.3,0.05): weights "
                        "the residual,\nsets the outlier threshold and scales the covariance");
-       sub->add_option("--outliers", a->outliers,
+       sub->add_option("--outliers", a->opt.outliers,
                        "auto: RANSAC when a residual exceeds 4.03 sigma; ransac: always; keep: "
                        "never")
            ->check(CLI::IsMember({"auto", "ransac", "keep"}))
            ->capture_default_str();
-       sub->add_option("--bootstrap", a->bootstrap,
+       sub->add_option("--bootstrap", a->opt.bootstrap,
                        "Also resample the observations N times and report the corner spread "
                        "(e.g. 1000)")
            ->check(CLI::NonNegativeNumber);
-       sub->add_flag("--leave-one-out", a->leave_one_out,
+       sub->add_flag("--leave-one-out", a->opt.leave_one_out,
                      "Also report the jackknife (leave-one-out) corner spread");
-       sub->add_option("--seed", a->seed, "Seed of RANSAC and the bootstrap")
+       sub->add_option("--seed", a->opt.seed, "Seed of RANSAC and the bootstrap")
            ->capture_default_str();
        sub->add_option("-o,--output", a->output,
                        "Write the result JSON here (docs/formats.md); - for standard output");

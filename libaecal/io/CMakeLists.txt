@@ -5,6 +5,7 @@ aecal_module(NAME io
     src/csv_dataset.cpp
     src/dataset_io.cpp
     src/export.cpp
+    src/export_calibration.cpp
     src/json_dataset.cpp
     src/json_reader.cpp
     src/output.cpp

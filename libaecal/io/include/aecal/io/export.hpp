@@ -18,8 +18,11 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Geometry>
+
+#include "aecal/core/result.hpp"
 
 namespace aecal::io {
 
@@ -69,6 +72,23 @@ Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::stri
 std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
 /// X from that snippet.
 Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string& source_name);
+
+/// What `aecal export` is asked for (its --help and docs/cli.md explain each option); the CLI
+/// and the Python module (docs/python.md) both fill it and call exportCalibration().
+struct ExportOptions {
+  std::string format;                     ///< plus | tfm | ros | urdf
+  std::vector<double> spacing_mm_per_px;  ///< plus: SX[,SZ]; empty: the result's estimated scale
+  std::vector<int> image_size_px;         ///< plus: W, H (required for plus)
+  std::vector<double> origin_px;          ///< plus: u, v; empty: middle column, row 0
+  RosFrames frames;                       ///< ros, urdf
+  std::string date;                       ///< plus Date attribute; empty: now (local time)
+};
+
+/// The export text of `result` in `options.format`, read back and compared with X (within
+/// 1e-9) before it is returned. InvalidArgument when `result` is not a usable calibration
+/// (naming `result_name`), for an unknown format or missing PLUS geometry (naming the option).
+std::string exportCalibration(const CalibrationResult& result, const ExportOptions& options,
+                              const std::string& result_name);
 
 /// Writes an export's text to `path` atomically (temporary file + rename); IoError naming the
 /// path on failure.

@@ -1,0 +1,61 @@
+#pragma once
+/// \file
+/// The options of `aecal solve`, by the names the CLI and the Python module use (docs/cli.md,
+/// docs/python.md), and the one place they become PipelineOptions. Both front ends parse
+/// their arguments into SolveOptions and call solveDataset(), so an option means the same
+/// thing, with the same error message, from the shell and from Python.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "aecal/ceres/pipeline.hpp"
+#include "aecal/core/dataset.hpp"
+#include "aecal/core/metrics.hpp"
+#include "aecal/core/result.hpp"
+#include "aecal/core/uncertainty.hpp"
+
+namespace aecal {
+
+/// `aecal solve`'s options (its --help and docs/cli.md explain each one).
+struct SolveOptions {
+  std::string solver = "auto";      ///< auto | closed-form | gd | ceres
+  bool scale = false;               ///< --scale
+  std::string robust = "none";      ///< none | huber | cauchy
+  double robust_scale = 3.0;        ///< --robust-scale [sigmas]
+  std::string frame = "image";      ///< image | base
+  std::string outliers = "auto";    ///< auto | ransac | keep
+  std::optional<NoiseSigmas> sigma; ///< --sigma; unset: the library default
+  /// --init: "identity", "closed-form", or "given" with init_tool_T_image (the CLI reads a
+  /// result file's X into it).
+  std::string init = "closed-form";
+  Eigen::Isometry3d init_tool_T_image = Eigen::Isometry3d::Identity();
+  int bootstrap = 0;           ///< --bootstrap N (0: none)
+  bool leave_one_out = false;  ///< --leave-one-out
+  std::uint64_t seed = 1;      ///< --seed of RANSAC and the bootstrap
+};
+
+/// Parses --sigma's "LAT,ELEV,AX" [mm]; InvalidArgument naming the bad item otherwise.
+NoiseSigmas parseNoiseSigmas(const std::string& text);
+
+/// The PipelineOptions `options` stand for. Throws InvalidArgument naming the option, the bad
+/// value and the valid ones (e.g. "--robust 'hubr': not one of none, huber, cauchy").
+PipelineOptions toPipelineOptions(const SolveOptions& options);
+
+/// What `aecal solve` computes: the calibration and, when asked and the solve converged, the
+/// resampled corner spreads, and the errors against ground truth when the data carry it.
+struct SolveOutcome {
+  CalibrationResult result;
+  std::optional<CornerSpread> bootstrap;
+  std::optional<CornerSpread> leave_one_out;
+  std::optional<TruthErrors> truth_errors;
+};
+
+/// calibrate(dataset, toPipelineOptions(options)), then the bootstrap / leave-one-out spreads
+/// (bootstrapRefine, leaveOneOutRefine with the options that produced the result) and the
+/// truth errors. Throws as toPipelineOptions() and calibrate() do.
+SolveOutcome solveDataset(const Dataset& dataset, const SolveOptions& options);
+
+}  // namespace aecal

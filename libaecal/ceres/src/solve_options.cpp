@@ -1,0 +1,112 @@
+// `aecal solve`'s options -> PipelineOptions, shared by the CLI and the Python module.
+// See aecal/ceres/solve_options.hpp and docs/cli.md.
+#include "aecal/ceres/solve_options.hpp"
+
+#include <cstddef>
+#include <exception>
+#include <initializer_list>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "aecal/ceres/bootstrap.hpp"
+#include "aecal/core/error.hpp"
+
+namespace aecal {
+
+namespace {
+
+void requireOneOf(const char* option, const std::string& value,
+                  std::initializer_list<const char*> valid) {
+  std::string list;
+  for (const char* v : valid) {
+    if (value == v) return;
+    list.append(list.empty() ? "" : ", ").append(v);
+  }
+  throw InvalidArgument(std::string(option) + " '" + value + "': not one of " + list);
+}
+
+}  // namespace
+
+NoiseSigmas parseNoiseSigmas(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw InvalidArgument("--sigma '" + text + "': '" + item +
+                            "' is not a number; give three sigmas in mm as LAT,ELEV,AX, "
+                            "e.g. --sigma 0.1,0.3,0.05");
+    }
+  }
+  if (v.size() != 3) {
+    throw InvalidArgument("--sigma '" + text + "' has " + std::to_string(v.size()) +
+                          " values; give three in mm as LAT,ELEV,AX, e.g. 0.1,0.3,0.05");
+  }
+  return {v[0], v[1], v[2]};
+}
+
+PipelineOptions toPipelineOptions(const SolveOptions& a) {
+  requireOneOf("--solver", a.solver, {"auto", "closed-form", "gd", "ceres"});
+  requireOneOf("--robust", a.robust, {"none", "huber", "cauchy"});
+  requireOneOf("--frame", a.frame, {"image", "base"});
+  requireOneOf("--outliers", a.outliers, {"auto", "ransac", "keep"});
+  requireOneOf("--init", a.init, {"identity", "closed-form", "given"});
+  if (!(a.robust_scale > 0)) {
+    throw InvalidArgument("--robust-scale " + std::to_string(a.robust_scale) +
+                          ": must be a positive number of sigmas (default 3)");
+  }
+  if (a.bootstrap < 0) {
+    throw InvalidArgument("--bootstrap " + std::to_string(a.bootstrap) +
+                          ": must be 0 (none) or a number of resamples, e.g. 1000");
+  }
+  PipelineOptions o;
+  o.solver = *solverKindFromString(a.solver);
+  o.estimate_scale = a.scale;
+  if (a.robust == "huber") o.refine.loss = RobustLoss::Huber;
+  if (a.robust == "cauchy") o.refine.loss = RobustLoss::Cauchy;
+  o.refine.loss_scale = a.robust_scale;
+  o.refine.frame = a.frame == "base" ? ResidualFrame::Base : ResidualFrame::Image;
+  if (a.sigma) {
+    std::string why;
+    if (!a.sigma->isValid(&why)) throw InvalidArgument("--sigma: " + why);
+    o.refine.sigma = *a.sigma;
+  }
+  if (a.outliers == "ransac") o.outliers = OutlierPolicy::Always;
+  if (a.outliers == "keep") o.outliers = OutlierPolicy::Never;
+  o.ransac.seed = a.seed;
+  if (a.init == "identity") {
+    o.init = InitKind::Identity;
+  } else if (a.init == "closed-form") {
+    o.init = InitKind::ClosedForm;
+  } else {
+    o.init = InitKind::Given;
+    o.initial_tool_T_image = a.init_tool_T_image;
+  }
+  return o;
+}
+
+SolveOutcome solveDataset(const Dataset& d, const SolveOptions& a) {
+  const PipelineOptions o = toPipelineOptions(a);
+  SolveOutcome out;
+  out.result = calibrate(d, o);
+  const CalibrationResult& r = out.result;
+  if (r.observability.observable && r.summary.converged && (a.bootstrap > 0 || a.leave_one_out)) {
+    RefineOptions ro = o.refine;
+    ro.estimate_scale = r.scale_estimated;
+    ro.probe = d.probe;
+    if (a.bootstrap > 0) out.bootstrap = bootstrapRefine(d.observations, r, ro, a.bootstrap, a.seed);
+    if (a.leave_one_out) out.leave_one_out = leaveOneOutRefine(d.observations, r, ro);
+  }
+  if (d.truth && r.observability.observable) {
+    out.truth_errors = compareToTruth(r.tool_T_image, d.truth->tool_T_image, d.probe);
+  }
+  return out;
+}
+
+}  // namespace aecal
