@@ -4,6 +4,7 @@
 // is template-heavy, and every extra TU costs its full header parse again (docs/benchmarks.md).
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <utility>
@@ -224,6 +225,10 @@ PyResult solve(const py::object& data, const std::string& solver, bool scale,
   } else if (isPath(init)) {
     o.init = "given";
     init_name = pathString(init);
+    if (!std::filesystem::exists(init_name)) {  // the CLI's message (apps/aecal/cmd_solve.cpp)
+      throw aecal::IoError("--init '" + init_name +
+                           "': not 'identity', 'closed-form' or an existing result file");
+    }
     o.init_tool_T_image = aecal::io::readResult(init_name).tool_T_image;
   } else {
     o.init = "given";

@@ -127,6 +127,10 @@ def test_bad_options_raise_the_cli_messages():
     with pytest.raises(aecal.InvalidArgument) as e:
         aecal.solve(EXAMPLE, sigma="0.1,x,0.05")
     assert p.stderr.strip() == "aecal: error: " + str(e.value)
+    p = cli("solve", EXAMPLE, "--init", "nowhere.json", check=False)
+    with pytest.raises(aecal.IoError) as e:
+        aecal.solve(EXAMPLE, init="nowhere.json")
+    assert p.stderr.strip() == "aecal: error: " + str(e.value)
     with pytest.raises(aecal.InvalidArgument, match="lateral_mm"):
         aecal.solve(EXAMPLE, sigma=(-1, 0.3, 0.05))
     with pytest.raises(aecal.InvalidArgument, match=r"\(N, 4, 4\)"):

@@ -1,0 +1,78 @@
+// exportCalibration(): `aecal export`'s choices in the library (format, PLUS geometry, the
+// usable-calibration check, read-back), shared by the CLI and the Python module.
+#include <cmath>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "aecal/core/error.hpp"
+#include "aecal/io/export.hpp"
+#include "aecal_test/synthetic.hpp"
+
+namespace {
+
+aecal::CalibrationResult usable() {
+  aecal::CalibrationResult r;
+  r.tool_T_image = aecal::test::syntheticTrueX();
+  r.observability.observable = true;
+  r.observability.verdict = "observable";
+  r.summary.converged = true;
+  r.summary.termination = "converged";
+  r.residuals_mm = {0.3, 0.4};  // RMS 0.353553... -> the PLUS Error attribute
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("exportCalibration writes each format's text, the one its writer gives",
+          "[export]") {
+  const aecal::CalibrationResult r = usable();
+  aecal::io::ExportOptions o;
+  o.format = "tfm";
+  CHECK(aecal::io::exportCalibration(r, o, "r.json") == aecal::io::itkTransformFile(r.tool_T_image));
+  o.format = "ros";
+  o.frames = {"flange", "img"};
+  CHECK(aecal::io::exportCalibration(r, o, "r.json") ==
+        aecal::io::rosStaticTransformYaml(r.tool_T_image, o.frames));
+  o.format = "urdf";
+  CHECK(aecal::io::exportCalibration(r, o, "r.json") ==
+        aecal::io::urdfJointSnippet(r.tool_T_image, o.frames));
+  o.format = "plus";
+  o.spacing_mm_per_px = {0.1, 0.2};
+  o.image_size_px = {380, 400};
+  o.date = "2026.01.02 03:04:05";
+  aecal::io::PlusImageGeometry g;
+  g.spacing_x_mm_per_px = 0.1;
+  g.spacing_z_mm_per_px = 0.2;
+  g.width_px = 380;
+  g.height_px = 400;
+  g.origin_u_px = 189.5;  // (W - 1) / 2: the middle column, row 0 by default
+  g.origin_v_px = 0;
+  const double rms = std::sqrt((0.3 * 0.3 + 0.4 * 0.4) / 2);
+  CHECK(aecal::io::exportCalibration(r, o, "r.json") ==
+        aecal::io::plusTransformElement(r.tool_T_image, g, rms, o.date));
+}
+
+TEST_CASE("exportCalibration refuses what cannot be exported, naming the option or the file",
+          "[export]") {
+  aecal::CalibrationResult r = usable();
+  aecal::io::ExportOptions o;
+  o.format = "step";
+  CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "r.json"),
+                    "--format 'step': not one of plus, tfm, ros, urdf");
+  o.format = "plus";
+  CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "r.json"),
+                    Catch::StartsWith("--format plus needs the image's pixel spacing"));
+  r.scale_estimated = true;  // a pixel data set solved with --scale: its spacing is the scale
+  r.scale = Eigen::Vector2d(0.1, 0.1);
+  CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "r.json"),
+                    "--format plus needs --image-size W,H in pixels");
+  o.image_size_px = {380, 400};
+  CHECK_NOTHROW(aecal::io::exportCalibration(r, o, "r.json"));
+  o.format = "tfm";
+  r.summary.converged = false;
+  r.summary.termination = "max iterations";
+  CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "run.json"),
+                    Catch::StartsWith("run.json holds no usable calibration (observability: "
+                                      "observable; solver: max iterations)"));
+}
