@@ -51,6 +51,7 @@
 #include "collect_manual.hpp"
 #include "collect_world.hpp"
 #include "commands.hpp"
+#include "gate_cli.hpp"
 
 namespace {
 
@@ -83,6 +84,7 @@ struct CollectArgs {
   std::string igtl_host = "127.0.0.1";
   std::vector<int> skip_targets;  ///< --resume: targets to give up on (1-based)
   bool baud_given = false;        ///< --baud on this command line (else the journal's)
+  aecal::GateCriteria gate;       ///< the quality gate's bounds (gate_cli.hpp)
 
   bool hardwareRequested() const {
     return !hardware.robot_host.empty() || !hardware.ae_device.empty();
@@ -575,7 +577,9 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
   aecal::io::writeDataset(dataset, dataset_path);
 
 #ifdef AECAL_COLLECT_CLI_PIPELINE
-  aecal::CalibrationResult result = aecal::calibrate(dataset);
+  aecal::PipelineOptions solve_options;
+  solve_options.gate = a.gate;
+  aecal::CalibrationResult result = aecal::calibrate(dataset, solve_options);
 #else
   aecal::CalibrationResult result = aecal::solveClosedForm(dataset.observations);
 #endif
@@ -617,8 +621,11 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
   }
   // The result was solved from the data set just written: its checksums, as for 'aecal solve'.
   result.input_sha256 = aecal::io::datasetSha256(dataset_path);
+  result.gate = a.gate;
   aecal::io::writeResult(result, a.output, extra);
 
+  const aecal::GateVerdict verdict = aecal::applyGate(result);
+  aecal::cli::printGateVerdict(stdout, verdict);
   fmt::print("X = tool_T_image (image -> tooltip), mm:\n{}",
              fmtMatrix(result.tool_T_image.matrix()));
   fmt::print("solver: {} ({})\n", result.summary.solver, result.summary.termination);
@@ -646,6 +653,7 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
         done.observations.size(), run_s, (search_s + approach_s) / n, moves / n, reads / n);
   fmt::print("wrote {} (result), {} (data set), {} (journal)\n", a.output, dataset_path.string(),
              r.journal_path.string());
+  aecal::cli::exitIfNotUsable(stdout, verdict, a.output);
 }
 
 void runCollect(const CollectArgs& a, bool sim_requested) {
@@ -663,8 +671,9 @@ std::string footer() {
          "next to -o, <stem>.journal.jsonl) receives every observation as it is recorded;\n"
          "after a pause (protective stop, lost connection, AE silent, AE not found, Ctrl-C)\n"
          "continue with 'aecal collect --resume JOURNAL -o result.json'. Exit status: 0 done,\n"
-         "1 paused or an error (the message says what to do), 3 unobservable data, 130\n"
-         "Ctrl-C. Guide: docs/collect.md.\n"
+         "1 paused or an error (the message says what to do), 3 unobservable data, 5 collected\n"
+         "and solved but not usable by the quality gate (--max-corner-sigma ...; the result is\n"
+         "written, marked not usable), 130 Ctrl-C. Guide: docs/collect.md.\n"
          "Example (hardware): aecal collect --robot 192.168.1.10 --ae /dev/ttyUSB0 \\\n"
          "  --teach teach.json --water-temp 21.5 --protocol quick -o run1/result.json";
 }
@@ -697,6 +706,7 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
                        "config JSON (see 'aecal simulate --print-config')")
            ->expected(0, 1);
        addHardwareOptions(sub, *a);
+       aecal::cli::addGateOptions(sub, a->gate);
        sub->add_option("--protocol", a->protocol,
                        "Named protocol (quick: 14 targets, full: 40, adaptive: next-best-pose, "
                        "stops at --target-sigma or --budget) or a protocol JSON file");

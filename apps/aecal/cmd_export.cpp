@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/export.hpp"
 #include "aecal/io/io.hpp"
@@ -28,6 +29,7 @@ struct ExportArgs {
   std::vector<double> origin_px;  ///< u, v [px]
   std::string parent = "tool0";
   std::string child = "us_image";
+  bool force = false;  ///< export a result the quality gate calls not usable
 };
 
 std::string nowPlusDate() {
@@ -87,6 +89,19 @@ void runExport(const ExportArgs& a) {
         "{} holds no usable calibration (observability: {}; solver: {}); solve again with more "
         "varied poses before exporting",
         a.result, r.observability.verdict, r.summary.termination));
+  }
+  // The quality gate by the bounds stored in the result (docs/solvers.md "The quality gate").
+  const aecal::GateVerdict verdict = aecal::applyGate(r);
+  if (!verdict.usable()) {
+    if (!a.force) {
+      fmt::print(stderr,
+                 "aecal export: {} is calibrated but not usable: {}\nNothing written. Collect "
+                 "more varied poses and solve again, or pass --force to export it anyway.\n",
+                 a.result, verdict.reasons.front());
+      throw aecal::cli::Exit{aecal::cli::kTooUncertain};
+    }
+    fmt::print(stderr, "aecal export: --force: exporting a result the gate calls not usable: {}\n",
+               verdict.reasons.front());
   }
   const Eigen::Isometry3d& X = r.tool_T_image;
   const aecal::io::RosFrames frames{a.parent, a.child};
@@ -161,6 +176,9 @@ const bool registered = aecal::cli::registerCommand(
        cmd->add_option("--parent", args->parent, "ros/urdf: tooltip frame name")
            ->capture_default_str();
        cmd->add_option("--child", args->child, "ros/urdf: image frame name")->capture_default_str();
+       cmd->add_flag("--force", args->force,
+                     "Export even when the quality gate calls the result not usable (exit 5 "
+                     "without it)");
        cmd->callback([args] { runExport(*args); });
      }});
 

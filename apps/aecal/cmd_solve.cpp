@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
@@ -22,10 +23,12 @@
 #include "aecal/ceres/pipeline.hpp"
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/io.hpp"
 #include "commands.hpp"
+#include "gate_cli.hpp"
 
 namespace {
 
@@ -46,6 +49,7 @@ struct SolveArgs {
   unsigned long long seed = 1;
   std::string output;
   bool json = false;  ///< the result JSON on standard output
+  aecal::GateCriteria gate;
 };
 
 /// Where the human-readable summary goes: stdout, or stderr when the result JSON goes there
@@ -90,24 +94,24 @@ std::string vec4(const Eigen::Vector4d& v) {
   return fmt::format("A {:.3f}  B {:.3f}  C {:.3f}  D {:.3f}", v[0], v[1], v[2], v[3]);
 }
 
+/// The residuals of the inliers (rejected observations excluded): RMS, the median (the mean
+/// of the two middle values for an even count) and the largest with its observation index.
 void printResiduals(const aecal::CalibrationResult& r) {
-  std::vector<double> in;
+  std::vector<std::pair<double, std::size_t>> in;  // (residual, observation)
   for (std::size_t i = 0; i < r.residuals_mm.size(); ++i) {
     if (!std::binary_search(r.rejected.begin(), r.rejected.end(), i))
-      in.push_back(r.residuals_mm[i]);
+      in.emplace_back(r.residuals_mm[i], i);
   }
   if (in.empty()) return;
   double ss = 0;
-  for (double e : in) ss += e * e;
-  const auto worst = std::max_element(r.residuals_mm.begin(), r.residuals_mm.end());
-  std::vector<double> sorted = in;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                   sorted.end());
+  for (const auto& e : in) ss += e.first * e.first;
+  std::sort(in.begin(), in.end());
+  const std::size_t n = in.size();
+  const double median = n % 2 == 1 ? in[n / 2].first : 0.5 * (in[n / 2 - 1].first + in[n / 2].first);
   fmt::print(g_human,
              "residuals |B X p - P| [mm] over {} inliers: RMS {:.3f}, median {:.3f}; largest "
              "{:.3f} (observation {})\n",
-             in.size(), std::sqrt(ss / static_cast<double>(in.size())), sorted[sorted.size() / 2],
-             *worst, static_cast<std::size_t>(worst - r.residuals_mm.begin()));
+             n, std::sqrt(ss / static_cast<double>(n)), median, in.back().first, in.back().second);
   if (!r.rejected.empty()) {
     std::string list;
     for (std::size_t i : r.rejected) list += (list.empty() ? "" : ", ") + std::to_string(i);
@@ -143,6 +147,7 @@ void run(const SolveArgs& a) {
   if (a.outliers == "ransac") o.outliers = aecal::OutlierPolicy::Always;
   if (a.outliers == "keep") o.outliers = aecal::OutlierPolicy::Never;
   o.ransac.seed = a.seed;
+  o.gate = a.gate;
   if (a.init == "identity") {
     o.init = aecal::InitKind::Identity;
   } else if (a.init == "closed-form") {
@@ -170,6 +175,9 @@ void run(const SolveArgs& a) {
     throw aecal::cli::Exit{aecal::cli::kUnobservable};
   }
 
+  for (const std::string& w : r.warnings) fmt::print(g_human, "warning: {}\n", w);
+  const aecal::GateVerdict verdict = aecal::applyGate(r);
+  aecal::cli::printGateVerdict(g_human, verdict);
   fmt::print(g_human, "solver: {} — {}, {} iterations, {:.1f} ms\n", r.summary.solver,
              r.summary.termination, r.summary.iterations, 1e3 * r.summary.wall_time_s);
   fmt::print(g_human, "  {}\n", r.summary.message);
@@ -242,6 +250,7 @@ void run(const SolveArgs& a) {
                r.summary.termination);
     throw aecal::cli::Exit{aecal::cli::kNotConverged};
   }
+  aecal::cli::exitIfNotUsable(g_human, verdict, json_to_stdout ? "standard output" : a.output);
 }
 
 [[maybe_unused]] const bool registered = aecal::cli::registerCommand(
@@ -300,6 +309,7 @@ void run(const SolveArgs& a) {
                        "Write the result JSON here (docs/formats.md); - for standard output");
        sub->add_flag("--json", a->json,
                      "Print the result JSON on standard output (the summary goes to stderr)");
+       aecal::cli::addGateOptions(sub, a->gate);
        sub->footer(
            "What it prints: the observability verdict, the solver route and summary, X, P, the\n"
            "residuals |B X p - P| (RMS, median, largest, rejected observations), the predicted\n"
@@ -310,6 +320,9 @@ void run(const SolveArgs& a) {
            "axis (lateral x, elevational y = distance from the mid-plane, axial z). The\n"
            "covariance is scaled up by the reduced chi-square when the residuals are larger\n"
            "than --sigma says, never down.\n"
+           "Verdict (the quality gate, printed first): usable, usable with care, or NOT USABLE\n"
+           "when the worst corner sigma, the rotation sigma or the scales exceed their bounds\n"
+           "(--max-corner-sigma, --max-rotation-sigma, --max-scale-ratio; docs/solvers.md).\n"
            "Examples:\n"
            "  aecal solve run.csv -o run.result.json\n"
            "  aecal solve run.csv --bootstrap 1000            # expected repeatability\n"
@@ -319,7 +332,8 @@ void run(const SolveArgs& a) {
            "  aecal solve run.csv --json | jq .tool_T_image    # the result for a script\n"
            "Exit status: 0 calibrated; 1 file or argument error; 3 the data cannot determine X\n"
            "(verdict printed, nothing written); 4 the solver did not converge (result written\n"
-           "if -o, marked not converged).");
+           "if -o, marked not converged); 5 calibrated but not usable by the quality gate (result\n"
+           "written if -o, marked not usable; export refuses it without --force).");
        sub->callback([a] { run(*a); });
      }});
 

@@ -23,6 +23,7 @@ enum ExitCode : int {
   kUsage = 2,          ///< bad command line (CLI11)
   kUnobservable = 3,   ///< the data cannot determine X: verdict printed, no result written
   kNotConverged = 4,   ///< a solver did not converge: summary printed
+  kTooUncertain = 5,   ///< calibrated, but the quality gate says too uncertain to use (gate.hpp)
   kInterrupted = 130,  ///< Ctrl-C: robot stopped, journal closed
 };
 

@@ -176,6 +176,10 @@ std::optional<SolverKind> solverKindFromString(std::string_view name) {
 
 bool PipelineOptions::isValid(std::string* why) const {
   if (!refine.isValid(why)) return false;
+  if (std::string w; !gate.isValid(&w)) {
+    if (why) *why = "gate." + w;
+    return false;
+  }
   if (!(outlier_threshold_sigma > 0) || !std::isfinite(outlier_threshold_sigma)) {
     if (why)
       *why =
@@ -206,7 +210,8 @@ double noiseScaleFactor(const std::vector<Observation>& observations,
   return *mid / kChi3Median;
 }
 
-CalibrationResult calibrate(const Dataset& dataset, const PipelineOptions& options) {
+namespace {
+CalibrationResult solveDataset(const Dataset& dataset, const PipelineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.isValid(&why)) throw InvalidArgument("calibrate: " + why);
@@ -257,6 +262,15 @@ CalibrationResult calibrate(const Dataset& dataset, const PipelineOptions& optio
   }
   out.summary.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace
+
+CalibrationResult calibrate(const Dataset& dataset, const PipelineOptions& options) {
+  CalibrationResult out = solveDataset(dataset, options);
+  out.warnings = dataset.warnings;  // the reader's repairs travel with the result (gate.hpp)
+  out.gate = options.gate;
   return out;
 }
 

@@ -219,7 +219,10 @@ class CsvReader {
 
   bool has(Column c) const { return index_[static_cast<std::size_t>(c)] >= 0; }
 
-  Observation row(const Line& line) const {
+  /// Rotations projected to SO(3) so far (docs/formats.md "Recorded rotations").
+  const detail::RotationRepairs& repairs() const { return repairs_; }
+
+  Observation row(const Line& line) {
     const std::vector<Field> f = splitFields(line.text);
     if (f.size() != field_count_) {
       const std::size_t column =
@@ -248,9 +251,10 @@ class CsvReader {
       const Column c = static_cast<Column>(kTx + k);
       t(k) = number(at(c), line.number, c);
     }
-    if (const std::string p = detail::rotationProblem(R); !p.empty()) {
+    if (const std::string p = detail::projectRecordedRotation(R, rows_, repairs_); !p.empty()) {
       fail(line.number, at(kR11).column, "columns r11..r33: " + p);
     }
+    ++rows_;
     ob.base_T_tool.linear() = R;
     ob.base_T_tool.translation() = t;
     ob.p_image =
@@ -304,6 +308,8 @@ class CsvReader {
   }
 
   std::string file_;
+  std::size_t rows_ = 0;  ///< data rows read so far (the observation index)
+  detail::RotationRepairs repairs_;
   std::array<int, kColumnCount> index_{};
   std::size_t field_count_ = 0;
   std::string px_name_, pz_name_;
@@ -414,6 +420,9 @@ Dataset parseDatasetCsv(std::string_view text, std::string_view side_text,
   reader.header(lines.front(), d.unit, side_name);
   d.observations.reserve(lines.size() - 1);
   for (std::size_t k = 1; k < lines.size(); ++k) d.observations.push_back(reader.row(lines[k]));
+  if (std::string w = reader.repairs().warning(csv_name); !w.empty()) {
+    d.warnings.push_back(std::move(w));
+  }
 
   if (const auto profiles = sc.optionalMember("tc_profiles")) {
     const std::size_t n = profiles->arraySize();

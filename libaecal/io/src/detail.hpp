@@ -79,6 +79,27 @@ inline constexpr double kOrthonormalTolerance = 1e-6;
 /// the problem in words with the numbers.
 std::string rotationProblem(const Eigen::Matrix3d& R);
 
+/// How far a recorded pose's rotation (a data set's base_T_tool: a robot's or tracker's export)
+/// may be from SO(3) and still be read: |R^T R - I| entries up to 1e-2 (a tracker's export
+/// rounded to a few digits is off by ~1e-3). Such a rotation is projected to the nearest
+/// rotation (docs/formats.md "Recorded rotations").
+inline constexpr double kRecordedRotationTolerance = 1e-2;
+
+/// The projections one read made, for its warning.
+struct RotationRepairs {
+  std::size_t count = 0;
+  double largest = 0;          ///< largest |R^T R - I| entry projected
+  std::size_t largest_at = 0;  ///< 0-based observation of `largest`
+  /// One sentence for Dataset::warnings; empty when nothing was projected.
+  std::string warning(std::string_view source) const;
+};
+
+/// For a recorded pose: empty when R is a rotation within kOrthonormalTolerance; when it is
+/// within kRecordedRotationTolerance (and det > 0), replaces R by its nearest rotation (SVD
+/// U V^T), notes it in `repairs` and returns empty; otherwise the problem in words.
+std::string projectRecordedRotation(Eigen::Matrix3d& R, std::size_t observation,
+                                    RotationRepairs& repairs);
+
 /// True when `s` is well-formed UTF-8 (no overlong forms, surrogates or values > U+10FFFF).
 bool isValidUtf8(std::string_view s);
 
@@ -115,6 +136,8 @@ class JsonCursor {
   JsonCursor(const nlohmann::json& root, const JsonSource& source);
 
   const nlohmann::json& value() const { return *value_; }
+  /// The name of the file (or text) this value was read from.
+  const std::string& sourceName() const { return source_->name; }
   /// RFC 6901 pointer of this value ("" for the root).
   std::string pointer() const;
   /// Words added to every message (e.g. "target 3 \"rot_x+30\"").
@@ -168,8 +191,10 @@ class JsonCursor {
     }
     return m;
   }
-  /// A rigid transform as a row-major 4x4 (last row exactly 0 0 0 1, rotation checked).
-  Eigen::Isometry3d rigidTransform() const;
+  /// A rigid transform as a row-major 4x4 (last row exactly 0 0 0 1, rotation checked). With
+  /// `repairs`, a recorded pose: a rotation near SO(3) is projected (projectRecordedRotation).
+  Eigen::Isometry3d rigidTransform(RotationRepairs* repairs = nullptr,
+                                   std::size_t observation = 0) const;
   /// Requires "format" == `format` and "version" <= `max_version`; returns the version.
   int checkFormat(std::string_view format, int max_version) const;
 

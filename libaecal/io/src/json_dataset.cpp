@@ -30,11 +30,12 @@ AeReading readingFromJson(const detail::JsonCursor& c) {
   return r;
 }
 
-Observation observationFromJson(const detail::JsonCursor& c) {
+Observation observationFromJson(const detail::JsonCursor& c, std::size_t index,
+                                detail::RotationRepairs& repairs) {
   c.requireObject({"time_s", "base_T_tool", "p_image_xz", "reading", "tags", "tc_profile"});
   Observation ob;
   if (const auto t = c.optionalMember("time_s")) ob.time_s = t->finiteNumber();
-  ob.base_T_tool = c.member("base_T_tool").rigidTransform();
+  ob.base_T_tool = c.member("base_T_tool").rigidTransform(&repairs, index);
   const Eigen::Vector2d xz = c.member("p_image_xz").vector<2>();
   ob.p_image = Eigen::Vector3d(xz.x(), 0.0, xz.y());
   if (const auto r = c.optionalMember("reading")) ob.reading = readingFromJson(*r);
@@ -62,7 +63,11 @@ Dataset datasetFromCursor(const detail::JsonCursor& c) {
   const detail::JsonCursor obs = c.member("observations");
   const std::size_t n = obs.arraySize();
   d.observations.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) d.observations.push_back(observationFromJson(obs.element(i)));
+  detail::RotationRepairs repairs;
+  for (std::size_t i = 0; i < n; ++i) {
+    d.observations.push_back(observationFromJson(obs.element(i), i, repairs));
+  }
+  if (std::string w = repairs.warning(c.sourceName()); !w.empty()) d.warnings.push_back(std::move(w));
   return d;
 }
 

@@ -354,14 +354,18 @@ std::string JsonCursor::string() const {
   return value_->get<std::string>();
 }
 
-Eigen::Isometry3d JsonCursor::rigidTransform() const {
+Eigen::Isometry3d JsonCursor::rigidTransform(RotationRepairs* repairs,
+                                             std::size_t observation) const {
   const Eigen::Matrix4d M = matrix<4, 4>();
   if (M.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) {
     element(3).expected("the last row [0, 0, 0, 1] of a rigid transform");
   }
-  if (const std::string p = rotationProblem(M.topLeftCorner<3, 3>()); !p.empty()) fail(p);
+  Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  const std::string p =
+      repairs ? projectRecordedRotation(R, observation, *repairs) : rotationProblem(R);
+  if (!p.empty()) fail(p);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = M.topLeftCorner<3, 3>();
+  T.linear() = R;
   T.translation() = M.topRightCorner<3, 1>();
   return T;
 }

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/io/result_io.hpp"
 #include "detail.hpp"
 
@@ -92,6 +93,32 @@ Eigen::Matrix<double, N, N> covarianceFromJson(const detail::JsonCursor& c) {
 
 namespace {
 
+/// The gate's bounds and, for scripts, its verdict (docs/formats.md "gate"). Readers take the
+/// bounds and recompute the verdict (aecal/core/gate.hpp), so an edited verdict cannot pass.
+ojson gateToJson(const CalibrationResult& r) {
+  const GateVerdict v = applyGate(r);
+  return {{"max_corner_sigma_mm", r.gate.max_corner_sigma_mm},
+          {"max_rotation_sigma_deg", r.gate.max_rotation_sigma_deg},
+          {"max_scale_ratio", r.gate.max_scale_ratio},
+          {"verdict", toString(v.level)},
+          {"headline", v.headline},
+          {"reasons", v.reasons},
+          {"worst_corner_sigma_mm", detail::numberToJson(v.worst_corner_sigma_mm)},
+          {"rotation_sigma_deg", detail::numberToJson(v.rotation_sigma_deg)}};
+}
+
+GateCriteria gateFromJson(const detail::JsonCursor& c) {
+  c.requireObject({"max_corner_sigma_mm", "max_rotation_sigma_deg", "max_scale_ratio", "verdict",
+                   "headline", "reasons", "worst_corner_sigma_mm", "rotation_sigma_deg"});
+  GateCriteria g;
+  if (const auto v = c.optionalMember("max_corner_sigma_mm")) g.max_corner_sigma_mm = v->finiteNumber();
+  if (const auto v = c.optionalMember("max_rotation_sigma_deg"))
+    g.max_rotation_sigma_deg = v->finiteNumber();
+  if (const auto v = c.optionalMember("max_scale_ratio")) g.max_scale_ratio = v->finiteNumber();
+  if (std::string why; !g.isValid(&why)) c.fail(why);
+  return g;
+}
+
 ojson resultToOrderedJson(const CalibrationResult& r) {
   const Eigen::Isometry3d& X = r.tool_T_image;
   Eigen::Quaterniond q(Eigen::Matrix3d(X.linear()));
@@ -125,7 +152,9 @@ ojson resultToOrderedJson(const CalibrationResult& r) {
       {"stages", std::move(stages)},
       {"residuals_mm", numbers(r.residuals_mm.data(), r.residuals_mm.size())},
       {"rejected", r.rejected},
-      {"input_sha256", r.input_sha256}};
+      {"input_sha256", r.input_sha256},
+      {"warnings", r.warnings},
+      {"gate", gateToJson(r)}};
   return j;
 }
 
@@ -230,6 +259,12 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
     }
   }
   if (const auto v = c.optionalMember("input_sha256")) r.input_sha256 = v->string();
+  if (const auto v = c.optionalMember("warnings")) {
+    const std::size_t n = v->arraySize();
+    for (std::size_t i = 0; i < n; ++i) r.warnings.push_back(v->element(i).string());
+  }
+  // A file without "gate" (written before the gate existed) is judged by the defaults.
+  if (const auto v = c.optionalMember("gate")) r.gate = gateFromJson(*v);
   return r;
 }
 

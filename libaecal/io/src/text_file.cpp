@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
@@ -63,6 +64,38 @@ std::string rotationProblem(const Eigen::Matrix3d& R) {
     return fmt::format("the rotation is a reflection (det = {:.6g}); check the axis signs", det);
   }
   return {};
+}
+
+std::string projectRecordedRotation(Eigen::Matrix3d& R, std::size_t observation,
+                                    RotationRepairs& repairs) {
+  if (!R.allFinite()) return "the rotation has non-finite entries";
+  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (err <= kOrthonormalTolerance) return rotationProblem(R);  // only the determinant is left
+  if (err > kRecordedRotationTolerance) {
+    return fmt::format(
+        "the rotation is not orthonormal: max |R^T R - I| = {:.3g}, beyond the {:g} a recorded "
+        "pose may be off and still be projected to a rotation; check the pose's export (a "
+        "transposed or scaled matrix?)",
+        err, kRecordedRotationTolerance);
+  }
+  if (R.determinant() < 0) return rotationProblem(R);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  R = svd.matrixU() * svd.matrixV().transpose();  // det +1: R was within 1e-2 of a rotation
+  ++repairs.count;
+  if (err > repairs.largest) {
+    repairs.largest = err;
+    repairs.largest_at = observation;
+  }
+  return {};
+}
+
+std::string RotationRepairs::warning(std::string_view source) const {
+  if (count == 0) return {};
+  return fmt::format(
+      "{}: {} recorded rotation{} not orthonormal within {:g} (largest |R^T R - I| = {:.3g}, "
+      "observation {}) {} projected to the nearest rotation",
+      source, count, count == 1 ? " was" : "s were", kOrthonormalTolerance, largest, largest_at,
+      count == 1 ? "and was" : "and were");
 }
 
 bool isValidUtf8(std::string_view s) { return aecal::isValidUtf8(s); }

@@ -39,6 +39,7 @@ code{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:
 .verdict{font-weight:600;padding:.5rem .7rem;border-radius:6px}
 .verdict.ok{background:#e7f5ec;color:var(--ok)}
 .verdict.bad{background:#fdecec;color:var(--bad)}
+.verdict.warn{background:#fff4e0;color:#8a4b00}
 td.ok{color:var(--ok)}td.bad{color:var(--bad);font-weight:600}
 .route{color:var(--muted);font-size:.9rem;overflow-wrap:anywhere}
 .cards{display:grid;grid-template-columns:repeat(auto-fit,minmax(9.5rem,1fr));gap:.6rem;
@@ -99,7 +100,7 @@ table.kv th{width:auto}}
 section{border:none;border-top:1px solid #999;border-radius:0;padding:.4rem 0;
 break-inside:avoid;page-break-inside:avoid}
 svg.chart{max-width:16cm}a{color:inherit;text-decoration:none}
-.verdict.ok,.verdict.bad{background:none;border:1px solid currentColor}}
+.verdict.ok,.verdict.warn,.verdict.bad{background:none;border:1px solid currentColor}}
 )css";
 
 struct SectionRef {

@@ -169,7 +169,7 @@ std::string Context::noDataNote() const {
 Context makeContext(const CalibrationResult& result, const Dataset* data,
                     const ReportOptions& options) {
   Context c(result, data, options);
-  c.usable = result.summary.usable() && result.observability.observable;
+  c.gate = applyGate(result);
   c.rejected.assign(result.residuals_mm.size(), false);
   for (std::size_t i : result.rejected) {
     if (i < c.rejected.size()) c.rejected[i] = true;
@@ -191,21 +191,34 @@ Context makeContext(const CalibrationResult& result, const Dataset* data,
 
 std::string summarySection(const Context& c) {
   const CalibrationResult& r = c.result;
+  // The banner is the quality gate's verdict (docs/solvers.md "The quality gate"): green,
+  // amber or red, with the deciding number and its bound.
   std::string verdict;
-  if (c.usable) {
-    verdict =
-        "<p class=\"verdict ok\">Usable calibration: the data determine X and the solver "
-        "converged.</p>\n";
-  } else if (!r.observability.observable) {
+  if (!r.observability.observable) {
     verdict = fmt::format(
         "<p class=\"verdict bad\">Not usable: the data cannot determine X ({}). Add poses "
         "that rotate the probe about at least two image axes and solve again.</p>\n",
         esc(r.observability.verdict.empty() ? "unobservable" : r.observability.verdict));
-  } else {
+  } else if (!r.summary.converged) {
     verdict = fmt::format(
         "<p class=\"verdict bad\">Not usable: the solver did not converge ({}). See "
         "<a href=\"#convergence\">convergence</a>.</p>\n",
         esc(r.summary.termination.empty() ? "no reason given" : r.summary.termination));
+  } else {
+    const char* cls = c.gate.level == GateLevel::Usable     ? "ok"
+                      : c.gate.level == GateLevel::Marginal ? "warn"
+                                                            : "bad";
+    verdict = fmt::format("<p class=\"verdict {}\" id=\"gate\">{}</p>\n", cls, esc(c.gate.headline));
+    if (c.gate.level == GateLevel::NotUsable && c.gate.reasons.size() > 1) {
+      verdict += "<ul class=\"gate-reasons\">\n";
+      for (const std::string& why : c.gate.reasons) verdict += "<li>" + esc(why) + "</li>\n";
+      verdict += "</ul>\n";
+    }
+    if (c.gate.level == GateLevel::NotUsable) {
+      verdict +=
+          "<p class=\"note\"><code>aecal export</code> refuses this result without "
+          "<code>--force</code>.</p>\n";
+    }
   }
   const InlierStats s = inlierStats(c);
   std::string cards;
@@ -296,9 +309,16 @@ std::string calibrationSection(const Context& c) {
 std::string observabilitySection(const Context& c) {
   const Observability& ob = c.result.observability;
   std::string out = open("observability", "Observability");
-  out += fmt::format("<p class=\"verdict {}\">{}: {}</p>\n", ob.observable ? "ok" : "bad",
-                     ob.observable ? "Observable" : "Not observable",
-                     esc(ob.verdict.empty() ? "no verdict recorded" : ob.verdict));
+  // "Observable: observable" said one word twice: name the verdict only when it adds to it.
+  if (ob.observable) {
+    out += "<p class=\"verdict ok\">The data determine X" +
+           (ob.verdict.empty() || ob.verdict == "observable" ? std::string()
+                                                             : " (" + esc(ob.verdict) + ")") +
+           ".</p>\n";
+  } else {
+    out += fmt::format("<p class=\"verdict bad\">Not observable: {}</p>\n",
+                       esc(ob.verdict.empty() ? "no verdict recorded" : ob.verdict));
+  }
   if (!ob.message.empty()) out += fmt::format("<p>{}</p>\n", esc(ob.message));
   KvTable numbers;
   numbers.row("condition number", sig(ob.condition_number));

@@ -12,6 +12,7 @@
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/result.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/report/report.hpp"
 
 namespace aecal::report::detail {
@@ -24,7 +25,7 @@ struct Context {
   const CalibrationResult& result;
   const Dataset* data;  ///< nullptr without a data set
   const ReportOptions& options;
-  bool usable = false;               ///< converged and observable
+  GateVerdict gate;                  ///< the quality gate's verdict (aecal/core/gate.hpp)
   std::vector<bool> rejected;        ///< per residual: rejected as an outlier
   std::optional<TruthErrors> truth;  ///< computed from data->truth, else options.truth_errors
   bool truth_from_data = false;

@@ -97,16 +97,48 @@ TEST_CASE("csv errors: non-numeric, NaN, Inf, empty, integer columns", "[io][csv
                 "'dly_samples' is empty");
 }
 
-TEST_CASE("csv errors: rotation orthonormal within 1e-6", "[io][csv]") {
+TEST_CASE("csv errors: rotations exact to 1e-6 are kept, to 1e-2 projected, beyond refused",
+          "[io][csv]") {
   Files f;
-  // Off-diagonal e in R: (R^T R - I) has entries e (and e^2), so 5e-7 passes, 2e-6 fails.
+  // Off-diagonal e in R: (R^T R - I) has entries e (and e^2), so 5e-7 is kept as written.
   test::writeFile(f.csv, kHeader + replaceField(kRow, 5, "5e-7"));
   test::writeFile(f.sidecar, kSidecarMm);
-  CHECK_NOTHROW(io::readDataset(f.csv));
-  checkLocation(f.read(kHeader + replaceField(kRow, 5, "2e-6")), f.csv, 2, 9, "orthonormal");
-  checkLocation(f.read(kHeader + replaceField(kRow, 4, "1.001")), f.csv, 2, 9, "r11..r33");
+  const Dataset kept = io::readDataset(f.csv);
+  CHECK(kept.observations.at(0).base_T_tool(0, 1) == 5e-7);
+  CHECK(kept.warnings.empty());
+  // r11 = 1.02: (R^T R - I)_11 = 1.02^2 - 1 = 0.0404 > 1e-2, beyond what rounding explains.
+  checkLocation(f.read(kHeader + replaceField(kRow, 4, "1.02")), f.csv, 2, 9, "r11..r33");
+  checkLocation(f.read(kHeader + replaceField(kRow, 5, "0.2")), f.csv, 2, 9, "orthonormal");
   // A reflection is orthonormal but not a rotation.
   checkLocation(f.read(kHeader + replaceField(kRow, 12, "-1")), f.csv, 2, 9, "reflection");
+}
+
+TEST_CASE("csv: a rotation within 1e-2 of SO(3) is projected, counted and warned about",
+          "[io][csv]") {
+  Files f;
+  // Row 2 has r12 = e = 2e-3 (max |R^T R - I| = e), row 3 r12 = 5e-4. The nearest rotation of
+  // I + E, E = e e1 e2^T, is I + (E - E^T)/2 to first order: r12 -> e/2, r21 -> -e/2, with an
+  // error O(e^2) = 4e-6.
+  test::writeFile(f.csv, kHeader + kRow + replaceField(kRow, 5, "2e-3") +
+                             replaceField(kRow, 5, "5e-4"));
+  test::writeFile(f.sidecar, kSidecarMm);
+  const Dataset d = io::readDataset(f.csv);
+  REQUIRE(d.observations.size() == 3);
+  for (const Observation& o : d.observations) {
+    const Eigen::Matrix3d R = o.base_T_tool.linear();
+    // An SVD's U V^T is orthonormal to rounding: 1e-14 is 50 eps.
+    CHECK((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-14);
+    CHECK(R.determinant() > 0);
+  }
+  const Eigen::Matrix3d R1 = d.observations[1].base_T_tool.linear();
+  CHECK(R1(0, 1) == Approx(1e-3).margin(4e-6));
+  CHECK(R1(1, 0) == Approx(-1e-3).margin(4e-6));
+  CHECK(d.observations[1].base_T_tool.translation() == Eigen::Vector3d(1, 2, 3));
+  REQUIRE(d.warnings.size() == 1);
+  const std::string& w = d.warnings[0];
+  CHECK(w.find("d.csv") != std::string::npos);
+  CHECK(w.find("2 recorded rotations were not orthonormal within 1e-06") != std::string::npos);
+  CHECK(w.find("largest |R^T R - I| = 0.002, observation 1") != std::string::npos);
 }
 
 TEST_CASE("csv errors: header columns", "[io][csv]") {

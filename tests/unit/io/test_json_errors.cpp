@@ -102,6 +102,21 @@ TEST_CASE("json dataset: non-rigid poses", "[io][json]") {
                 71, "/observations/0/base_T_tool/3");
 }
 
+TEST_CASE("json dataset: a recorded rotation within 1e-2 of SO(3) is projected", "[io][json]") {
+  File f;
+  // r12 of observation 1 from -1 to -1.001: (R^T R - I) gets 1.001^2 - 1 = 2.001e-3 on its
+  // diagonal, within 1e-2: projected, with the data set's warning naming observation 1.
+  test::writeFile(f.path, replaced(kValid, "[[0, -1, 0, 410]", "[[0, -1.001, 0, 410]"));
+  const Dataset d = io::readDataset(f.path);
+  const Eigen::Matrix3d R = d.observations.at(1).base_T_tool.linear();
+  CHECK((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-14);
+  // A column scaled by 1.001 projects back to the unit column: r12 = -1 up to rounding.
+  CHECK(R(0, 1) == Approx(-1.0).margin(1e-12));
+  REQUIRE(d.warnings.size() == 1);
+  CHECK(d.warnings[0].find("1 recorded rotation was not orthonormal") != std::string::npos);
+  CHECK(d.warnings[0].find("observation 1)") != std::string::npos);
+}
+
 TEST_CASE("json dataset: a number too large for a double is located", "[io][json]") {
   File f;
   // Found by the fuzzer: nlohmann reports overflow as out_of_range, not parse_error, and

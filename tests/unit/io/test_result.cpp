@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "aecal/core/gate.hpp"
 #include "aecal/io/result_io.hpp"
 #include "aecal_test/synthetic.hpp"
 #include "io_test_util.hpp"
@@ -41,6 +42,12 @@ CalibrationResult fullResult() {
   r.residuals_mm = {0.1, 0.25, 7.5, 0.3};
   r.rejected = {2};
   r.input_sha256 = "d.csv:abc, d.meta.json:def";
+  r.warnings = {"d.csv: 1 recorded rotation was not orthonormal within 1e-06"};
+  r.gate.max_corner_sigma_mm = 0.6;
+  // Its covariance's rotation sigma is at most sqrt(trace) <= sqrt(18e-3) rad = 7.7 deg: within
+  // half of this bound, so the corners alone decide the verdict below.
+  r.gate.max_rotation_sigma_deg = 60.0 + 1.0 / 3.0;
+  r.gate.max_scale_ratio = 12.0;
   return r;
 }
 
@@ -88,6 +95,10 @@ void requireSame(const CalibrationResult& a, const CalibrationResult& b) {
   REQUIRE(a.residuals_mm == b.residuals_mm);
   REQUIRE(a.rejected == b.rejected);
   REQUIRE(a.input_sha256 == b.input_sha256);
+  REQUIRE(a.warnings == b.warnings);
+  REQUIRE(sameBits(a.gate.max_corner_sigma_mm, b.gate.max_corner_sigma_mm));
+  REQUIRE(sameBits(a.gate.max_rotation_sigma_deg, b.gate.max_rotation_sigma_deg));
+  REQUIRE(sameBits(a.gate.max_scale_ratio, b.gate.max_scale_ratio));
 }
 
 /// The 1-based line `n` of `text`.
@@ -144,6 +155,27 @@ TEST_CASE("result: schema for humans", "[io][result]") {
   CalibrationResult inf;
   inf.observability.condition_number = std::numeric_limits<double>::infinity();
   CHECK(io::resultToJson(inf).at("observability").at("condition_number") == "Infinity");
+}
+
+TEST_CASE("result: the gate's verdict is written for scripts and computed again when read",
+          "[io][result]") {
+  CalibrationResult r = fullResult();  // worst corner 0.52 mm against the bound 0.6: amber
+  json j = io::resultToJson(r);
+  CHECK(j.at("gate").at("verdict") == "marginal");
+  CHECK(j.at("gate").at("worst_corner_sigma_mm") == 0.52);
+  CHECK(j.at("gate").at("max_corner_sigma_mm") == 0.6);
+  r.gate.max_corner_sigma_mm = 0.5;
+  CHECK(io::resultToJson(r).at("gate").at("verdict") == "not usable");
+  // A hand-edited verdict does not make a result usable: the reader keeps only the bounds.
+  j["gate"]["verdict"] = "usable";
+  j["gate"]["max_corner_sigma_mm"] = 0.5;
+  const CalibrationResult back = io::resultFromJson(j, "memory");
+  CHECK(back.gate.max_corner_sigma_mm == 0.5);
+  CHECK_FALSE(aecal::applyGate(back).usable());
+  // A file from before the gate is judged by the default bounds.
+  j.erase("gate");
+  CHECK(io::resultFromJson(j, "memory").gate.max_corner_sigma_mm ==
+        aecal::GateCriteria{}.max_corner_sigma_mm);
 }
 
 TEST_CASE("result: extra keys are merged and ignored when read", "[io][result]") {
@@ -204,6 +236,10 @@ TEST_CASE("result: validation errors name the JSON pointer and the line", "[io][
        "\"version\""},
       {"wrong format", [](json& j) { j["format"] = "aecal-dataset"; }, "/format",
        "\"aecal-result\"", "\"format\""},
+      {"gate bound not positive", [](json& j) { j["gate"]["max_corner_sigma_mm"] = 0; }, "/gate",
+       "max_corner_sigma_mm", ""},
+      {"unknown gate key", [](json& j) { j["gate"]["max_sigma"] = 1; }, "/gate/max_sigma",
+       "unknown key", "\"max_sigma\""},
   };
   for (const Case& c : cases) {
     INFO(c.what);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -129,6 +130,45 @@ TEST_CASE("GD converges towards the optimum from a nearby start", "[gd]") {
   CHECK((gd.P_base - d.truth->P_base).norm() < 0.01);
   CHECK(gd.residuals_mm.size() == d.observations.size());
   REQUIRE(gd.stages.size() == 1);
+}
+
+TEST_CASE("GD predicts its distance to the optimum and stops there, not before", "[gd]") {
+  const auto d = smallNoisy(3);
+  const auto& obs = d.observations;
+  const auto cf = aecal::solveClosedForm(obs);
+  // The optimum of f itself, by a run that only the function tolerance may stop.
+  aecal::GdOptions exhaustive;
+  exhaustive.max_iterations = 200000;
+  exhaustive.optimum_tolerance = 0;
+  exhaustive.gradient_tolerance = 0;
+  const auto best = aecal::solveGradientDescent(obs, cf.tool_T_image, exhaustive);
+  REQUIRE(best.summary.converged);
+  // The Newton decrement is the Gauss-Newton model's decrease to its minimum. Near the optimum
+  // f is quadratic but for the rotation's curvature over the step (the closed form is a
+  // fraction of a standard error away: ~1e-3 rad), so the predicted and the actual decrease
+  // agree to ~1e-3 relative; 2 % leaves room and still fails for a wrong H or g (factor 2).
+  const double f0 = aecal::gdCost(obs, cf.tool_T_image);
+  const double sigma2 = f0 / (3.0 * static_cast<double>(obs.size()) - 6.0);
+  const double predicted = aecal::gdOptimumDistance(obs, cf.tool_T_image) * sigma2;
+  CHECK(predicted == Approx(f0 - best.summary.final_cost).epsilon(0.02));
+
+  // Started at the optimum it reports convergence at once ("GD from the optimum: exit 4" was
+  // issue #13's finding), and moves X by nothing.
+  const auto again = aecal::solveGradientDescent(obs, best.tool_T_image);
+  INFO(again.summary.message);
+  CHECK(again.summary.converged);
+  CHECK(again.summary.termination == "at the optimum");
+  CHECK(again.summary.iterations == 0);
+  // From the closed form it stops once within 0.045 standard errors (optimum_tolerance 1e-3):
+  // its cost is then within 1e-3 sigma^2 of the optimum's, and the message says how far.
+  aecal::GdOptions patient;
+  patient.max_iterations = 100000;
+  const auto from_cf = aecal::solveGradientDescent(obs, cf.tool_T_image, patient);
+  INFO(from_cf.summary.message);
+  CHECK(from_cf.summary.termination == "at the optimum");
+  CHECK(from_cf.summary.final_cost - best.summary.final_cost <= 1e-3 * sigma2 * 1.02);
+  CHECK(from_cf.summary.final_cost - best.summary.final_cost > 0);
+  CHECK(from_cf.summary.message.find("standard errors from the optimum") != std::string::npos);
 }
 
 TEST_CASE("GD multi-start keeps the best start (the paper's remedy)", "[gd]") {

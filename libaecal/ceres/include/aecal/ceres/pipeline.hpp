@@ -73,6 +73,8 @@ struct PipelineOptions {
   /// RANSAC stage; its sigma, threshold and estimate_scale are set from this struct.
   RansacOptions ransac;
   GdOptions gd;  ///< GradientDescent stage
+  /// The quality gate's bounds, stored in the result (aecal/core/gate.hpp).
+  GateCriteria gate;
 
   /// True when every field is usable; otherwise `why` (if given) says which and why.
   bool isValid(std::string* why = nullptr) const;
@@ -81,7 +83,7 @@ struct PipelineOptions {
 /// Calibrates `dataset` (see the file comment). The result's `summary` describes the whole
 /// run (solver "auto", "closed-form", "gd" or "ceres"), `stages` each step in order,
 /// `residuals_mm` every observation in input order, `rejected` the observations RANSAC left
-/// out. Unobservable data: observability.observable = false, summary.converged = false,
+/// out, `warnings` the data set's, `gate` options.gate. Unobservable data: observability.observable = false, summary.converged = false,
 /// termination "unobservable", X identity, nothing else filled. Never throws for bad data or
 /// non-convergence; throws InvalidArgument for invalid options (e.g. GD on pixel data).
 CalibrationResult calibrate(const Dataset& dataset, const PipelineOptions& options = {});

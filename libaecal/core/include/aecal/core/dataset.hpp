@@ -57,6 +57,9 @@ struct Dataset {
   std::string provenance;  ///< who/what made it: "aecal simulate --seed 7", "bench 2026-03-02"
   std::optional<GroundTruth> truth;
   std::vector<Observation> observations;
+  /// What the reader repaired, one sentence each (docs/formats.md "Recorded rotations"); a
+  /// solve carries them into CalibrationResult::warnings.
+  std::vector<std::string> warnings;
 };
 
 }  // namespace aecal

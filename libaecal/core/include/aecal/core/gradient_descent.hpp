@@ -16,6 +16,12 @@
 /// Update X <- X exp(-alpha g^), alpha by Armijo backtracking: accept the first alpha with
 ///     f(X exp(-alpha g^)) <= f(X) - c alpha |g|^2,
 /// starting each iteration from twice the previous accepted step.
+///
+/// Converged also when the optimum is predicted to be statistically here: the Newton decrement
+/// lambda^2 / 2 = g^T H^-1 g / 2, H = 2 sum_i (J_i - J_mean)^T (J_i - J_mean) the Gauss-Newton
+/// Hessian of f, is how much f can still fall; at or below `optimum_tolerance` times the noise
+/// variance sigma^2 = f / (3N - 6), X is within sqrt(2 optimum_tolerance) standard errors of
+/// the optimum (docs/solvers.md "Gradient descent").
 
 #include <chrono>
 #include <cmath>
@@ -44,6 +50,10 @@ struct GdOptions {
   double gradient_tolerance = 1e-6;
   /// Converged when an accepted step lowers f by less than this fraction of f.
   double function_tolerance = 1e-12;
+  /// Converged when the Newton decrement predicts f can fall by at most this fraction of the
+  /// noise variance f / (3N - 6): X is then within sqrt(2 * 1e-3) = 0.045 standard errors of
+  /// the optimum. 0 turns the test off.
+  double optimum_tolerance = 1e-3;
   double initial_step = 1e-6;     ///< first trial alpha [1/mm for rho-units]
   double armijo_c = 1e-4;         ///< sufficient-decrease constant c, in (0, 1)
   double backtrack_factor = 0.5;  ///< alpha <- factor * alpha on a rejected trial, in (0, 1)
@@ -61,6 +71,7 @@ struct GdOptions {
     if (max_iterations < 0) return fail("max_iterations must be >= 0");
     if (!(gradient_tolerance >= 0)) return fail("gradient_tolerance must be >= 0");
     if (!(function_tolerance >= 0)) return fail("function_tolerance must be >= 0");
+    if (!(optimum_tolerance >= 0)) return fail("optimum_tolerance must be >= 0");
     if (!(initial_step > 0)) return fail("initial_step must be > 0");
     if (!(armijo_c > 0 && armijo_c < 1)) return fail("armijo_c must be in (0, 1)");
     if (!(backtrack_factor > 0 && backtrack_factor < 1)) {
@@ -104,6 +115,37 @@ inline Eigen::Matrix<double, 6, 1> gdGradient(const std::vector<Observation>& ob
   return g;
 }
 
+/// How far gdCost can still fall from X by the Gauss-Newton model, in units of the noise
+/// variance sigma^2 = f / (3N - 6): (g^T H^-1 g / 2) / sigma^2 (see the file comment). Its
+/// square root times sqrt(2) is the distance to the optimum in standard errors. NaN with fewer
+/// than 3 observations or a singular H (the data do not determine every direction).
+inline double gdOptimumDistance(const std::vector<Observation>& observations,
+                                const Eigen::Isometry3d& tool_T_image) {
+  const std::size_t n = observations.size();
+  if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+  using J36 = Eigen::Matrix<double, 3, 6>;
+  std::vector<J36> J(n);
+  J36 mean = J36::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = observations[i].p_image;
+    J36 a;
+    a << Eigen::Matrix3d::Identity(), -aecal::hat(p);
+    J[i] = observations[i].base_T_tool.linear() * tool_T_image.linear() * a;
+    mean += J[i];
+  }
+  mean /= static_cast<double>(n);
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const J36& j : J) H.noalias() += 2.0 * (j - mean).transpose() * (j - mean);
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * H.diagonal().maxCoeff()))
+    return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Matrix<double, 6, 1> g = gdGradient(observations, tool_T_image);
+  const double f = gdCost(observations, tool_T_image);
+  const double sigma2 = f / (3.0 * static_cast<double>(n) - 6.0);
+  if (!(sigma2 > 0)) return 0.0;  // an exact fit: at the optimum
+  return 0.5 * g.dot(ldlt.solve(g)) / sigma2;
+}
+
 namespace solver_detail {
 
 struct GdRun {
@@ -127,6 +169,12 @@ inline GdRun gradientDescentFrom(const std::vector<Observation>& observations,
     const double g2 = g.squaredNorm();
     if (std::sqrt(g2) <= opt.gradient_tolerance || f == 0.0) {
       s.termination = "gradient tolerance";
+      s.converged = true;
+      break;
+    }
+    if (opt.optimum_tolerance > 0 &&
+        gdOptimumDistance(observations, run.X) <= opt.optimum_tolerance) {
+      s.termination = "at the optimum";
       s.converged = true;
       break;
     }
@@ -212,6 +260,10 @@ inline CalibrationResult solveGradientDescent(const std::vector<Observation>& ob
                            " iterations, cost f = sum |B X p - m|^2 from " +
                            solver_detail::formatNumber(result.summary.initial_cost) + " to " +
                            solver_detail::formatNumber(result.summary.final_cost) + " mm^2";
+  if (const double d = gdOptimumDistance(observations, best.X); std::isfinite(d)) {
+    result.summary.message += "; X is predicted " + solver_detail::formatNumber(std::sqrt(2.0 * d)) +
+                              " standard errors from the optimum";
+  }
   if (starts.size() > 1) {
     result.summary.message += "; best of " + std::to_string(starts.size()) + " starts (start " +
                               std::to_string(best_index) + ", " + std::to_string(total_iterations) +

@@ -3,6 +3,7 @@
 /// What a calibration produces: X, P, scales, uncertainty, diagnostics. Solvers fill it;
 /// aecal::io writes and reads it as the canonical result JSON (docs/formats.md).
 
+#include <cmath>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -41,6 +42,41 @@ struct Observability {
   std::string message;
 };
 
+/// The bounds of the quality gate (aecal/core/gate.hpp; docs/solvers.md "The quality gate").
+/// Stored with the result, so `export` and `report` judge a file by the bounds it was solved
+/// with.
+struct GateCriteria {
+  /// Worst predicted image-corner 1-sigma [mm]. 0.8 mm is the paper's best automatic
+  /// repeatability (Exp. III, GD from X_1: worst corner 0.80 mm): a calibration less certain
+  /// than that is worse than the method's published result.
+  double max_corner_sigma_mm = 0.8;
+  /// Largest rotation 1-sigma of X [deg]. Inside the image the corner bound is exact (an image
+  /// point's error is affine in the point, so its largest is at a corner); this bound guards
+  /// what lies beyond the image, such as a needle path or a compounded volume, and catches a
+  /// collection whose rotation is barely determined (six small rotations: 24.7 deg). 1.5 deg
+  /// moves a point 90 mm from the image origin by 2.4 mm.
+  double max_rotation_sigma_deg = 1.5;
+  /// Largest ratio of the estimated lateral and axial scales (pixel spacings). A linear probe's
+  /// scan-converted image has near-square pixels and an SOS error moves the axial scale by a
+  /// few per cent; spacings 2x apart mean wrong units or a failed segmentation.
+  double max_scale_ratio = 2.0;
+
+  /// True when every bound is a positive finite number (the scale ratio >= 1); otherwise `why`
+  /// names the field.
+  bool isValid(std::string* why = nullptr) const {
+    const auto check = [&](const char* name, double v, bool ok, const char* rule) {
+      if (std::isfinite(v) && ok) return true;
+      if (why) *why = std::string(name) + " = " + std::to_string(v) + " must be " + rule;
+      return false;
+    };
+    return check("max_corner_sigma_mm", max_corner_sigma_mm, max_corner_sigma_mm > 0,
+                 "a finite number > 0 mm") &&
+           check("max_rotation_sigma_deg", max_rotation_sigma_deg, max_rotation_sigma_deg > 0,
+                 "a finite number > 0 deg") &&
+           check("max_scale_ratio", max_scale_ratio, max_scale_ratio >= 1, "a finite number >= 1");
+  }
+};
+
 /// A calibration.
 struct CalibrationResult {
   /// X: the image frame expressed in the tooltip frame; p in mm (after scaling) maps to tool.
@@ -64,6 +100,10 @@ struct CalibrationResult {
   std::vector<double> residuals_mm;   ///< |B_i X p_i - P| per observation, input order [mm]
   std::vector<std::size_t> rejected;  ///< 0-based indices of observations rejected as outliers
   std::string input_sha256;           ///< checksum(s) of the input data file(s), if known
+  /// What the data's reader repaired or doubts (e.g. rotations projected to SO(3)), one
+  /// sentence each; the gate shows them and marks the result amber.
+  std::vector<std::string> warnings;
+  GateCriteria gate;  ///< the bounds this result is judged by (gate.hpp)
 };
 
 }  // namespace aecal

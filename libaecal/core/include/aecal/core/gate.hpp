@@ -1,0 +1,151 @@
+#pragma once
+/// \file
+/// The quality gate: whether a calibration is good enough to use, not just whether it
+/// converged. One function, applyGate, decides it from the result alone (its covariance, scale,
+/// solver and observability verdicts) and the criteria stored with it (CalibrationResult::gate),
+/// so `solve`, `collect`, `export` and `report` give the same verdict for the same file.
+/// docs/solvers.md "The quality gate" explains the rule and its defaults.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+
+#include "aecal/core/result.hpp"
+
+namespace aecal {
+
+/// The three verdicts, as the report's banner colours them.
+enum class GateLevel {
+  Usable,     ///< green: within every bound, and comfortably
+  Marginal,   ///< amber: within every bound, but above half of one, or with a data warning
+  NotUsable,  ///< red: outside a bound, not converged, unobservable, or no covariance
+};
+
+inline const char* toString(GateLevel l) {
+  switch (l) {
+    case GateLevel::Usable:
+      return "usable";
+    case GateLevel::Marginal:
+      return "marginal";
+    case GateLevel::NotUsable:
+      return "not usable";
+  }
+  return "?";
+}
+
+/// What applyGate found.
+struct GateVerdict {
+  GateLevel level = GateLevel::NotUsable;
+  /// The verdict in one sentence, with the deciding number and its threshold: what a user
+  /// reads first.
+  std::string headline;
+  /// Every bound that failed (red) or is close (amber), one sentence each with what to do.
+  std::vector<std::string> reasons;
+  double worst_corner_sigma_mm = NAN;  ///< max of corner_sigma_mm; NaN without a covariance
+  double rotation_sigma_deg = NAN;     ///< largest rotation 1-sigma of X; NaN without one
+  GateCriteria criteria;               ///< the bounds applied
+
+  bool usable() const { return level != GateLevel::NotUsable; }
+};
+
+namespace gate_detail {
+/// Three significant digits: 0.81, 0.504, 21.8 (a bound and a value near it stay apart).
+inline std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+}  // namespace gate_detail
+
+/// Largest rotation 1-sigma of X [deg]: the square root of the largest eigenvalue of the
+/// rotation block (omega, rows 3-5) of covariance_X.
+inline double rotationSigmaDeg(const Eigen::Matrix<double, 6, 6>& covariance_X) {
+  const Eigen::Matrix3d C = covariance_X.block<3, 3>(3, 3);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(C, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, eig.eigenvalues().maxCoeff())) * 180.0 / 3.14159265358979323846;
+}
+
+/// The gate (docs/solvers.md "The quality gate"). Red when the data cannot determine X, the
+/// solver did not converge, there is no covariance, a corner or rotation sigma is above its
+/// bound, or an estimated scale is implausible; amber when all pass but a sigma is above half
+/// its bound or the result carries a data warning; green otherwise.
+inline GateVerdict applyGate(const CalibrationResult& r) {
+  using gate_detail::num;
+  GateVerdict v;
+  v.criteria = r.gate;
+  const GateCriteria& g = r.gate;
+  std::vector<std::string> red;
+  std::vector<std::string> amber;
+  if (!r.observability.observable) {
+    red.push_back("the data cannot determine X (" + r.observability.verdict +
+                  "); add poses with more varied rotations");
+  } else if (!r.summary.converged) {
+    red.push_back("the solver did not converge (" + r.summary.termination + ")");
+  }
+  if (r.covariance_X && r.corner_sigma_mm) {
+    v.worst_corner_sigma_mm = r.corner_sigma_mm->maxCoeff();
+    v.rotation_sigma_deg = rotationSigmaDeg(*r.covariance_X);
+    const std::string corner = "worst corner sigma " + num(v.worst_corner_sigma_mm) + " mm";
+    const std::string rot = "rotation sigma " + num(v.rotation_sigma_deg) + " deg";
+    if (!(v.worst_corner_sigma_mm <= g.max_corner_sigma_mm)) {
+      red.push_back(corner + " is above the bound " + num(g.max_corner_sigma_mm) +
+                    " mm (--max-corner-sigma); collect more poses over wider rotations");
+    } else if (v.worst_corner_sigma_mm > 0.5 * g.max_corner_sigma_mm) {
+      amber.push_back("the worst corner sigma is above half its bound");
+    }
+    if (!(v.rotation_sigma_deg <= g.max_rotation_sigma_deg)) {
+      red.push_back(rot + " is above the bound " + num(g.max_rotation_sigma_deg) +
+                    " deg (--max-rotation-sigma); collect poses over wider rotations");
+    } else if (v.rotation_sigma_deg > 0.5 * g.max_rotation_sigma_deg) {
+      amber.push_back("the rotation sigma is above half its bound");
+    }
+  } else if (r.observability.observable && r.summary.converged) {
+    red.push_back("no covariance: the uncertainty of X is unknown (the Jacobian is rank "
+                  "deficient at the solution)");
+  }
+  if (r.scale_estimated) {
+    for (int a = 0; a < 2; ++a) {
+      const double s = r.scale[a];
+      const char* axis = a == 0 ? "lateral" : "axial";
+      if (!(s > 0) || !std::isfinite(s)) {
+        red.push_back(std::string(axis) + " scale " + num(s) + " is not a positive number");
+      }
+    }
+    const double ratio = std::max(r.scale.x(), r.scale.y()) / std::min(r.scale.x(), r.scale.y());
+    if (r.scale.x() > 0 && r.scale.y() > 0 && !(ratio <= g.max_scale_ratio)) {
+      red.push_back("the lateral and axial scales differ " + num(ratio) + "x (bound " +
+                    num(g.max_scale_ratio) +
+                    "x, --max-scale-ratio): implausible for an ultrasound image; check the data's "
+                    "units and the segmentation");
+    }
+  }
+  for (const std::string& w : r.warnings) amber.push_back(w);
+
+  v.level = !red.empty()     ? GateLevel::NotUsable
+            : !amber.empty() ? GateLevel::Marginal
+                             : GateLevel::Usable;
+  const std::string numbers =
+      std::isnan(v.worst_corner_sigma_mm)
+          ? std::string("no predicted uncertainty")
+          : "worst corner sigma " + num(v.worst_corner_sigma_mm) + " mm (bound " +
+                num(g.max_corner_sigma_mm) + "), rotation sigma " + num(v.rotation_sigma_deg) +
+                " deg (bound " + num(g.max_rotation_sigma_deg) + ")";
+  if (v.level == GateLevel::NotUsable) {
+    v.headline = "NOT USABLE: " + red.front() + ".";
+    v.reasons = red;
+  } else if (v.level == GateLevel::Marginal) {
+    std::string why;
+    for (const std::string& a : amber) why += (why.empty() ? "" : "; ") + a;
+    v.headline = "Usable, with care: " + numbers + ": " + why + ".";
+    v.reasons = amber;
+  } else {
+    v.headline = "Usable: " + numbers + ".";
+  }
+  return v;
+}
+
+}  // namespace aecal

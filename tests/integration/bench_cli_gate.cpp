@@ -1,0 +1,180 @@
+// The quality gate through the real binary (docs/solvers.md "The quality gate"): a weak
+// collection (six small rotations) is solved, but `solve` and `collect` leave with exit 5 and
+// say why before X, `export` refuses it without --force, and the report's banner is red. A
+// tracker-style data set whose rotations are rounded to ~1e-3 solves, with a warning.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Dir {
+  Dir() {
+    std::random_device rd;
+    path = fs::temp_directory_path() / ("aecal_gate_" + std::to_string(rd()));
+    fs::create_directories(path);
+  }
+  ~Dir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  fs::path path;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct Ran {
+  int status = -1;
+  std::string out;  ///< stdout and stderr together
+};
+
+/// `aecal ARGS` with its output in DIR/aecal.out (the paths here contain no spaces).
+Ran aecal(const Dir& dir, const std::string& args) {
+  const fs::path out = dir.path / "aecal.out";
+  const std::string cmd = std::string(AECAL_EXE) + " " + args + " >" + out.string() + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  Ran r;
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.out = slurp(out);
+  return r;
+}
+
+/// Six targets 2 deg off the start about each axis: the data determine X, but loosely.
+void writeWeakProtocol(const fs::path& p) {
+  nlohmann::json targets = nlohmann::json::array();
+  const char* names[] = {"x", "y", "z"};
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double deg : {-2.0, 2.0}) {
+      std::vector<double> r(3, 0.0);
+      r[static_cast<std::size_t>(axis)] = deg;
+      targets.push_back({{"rotation_deg", r},
+                         {"ae_xz_mm", {deg < 0 ? -5.0 : 5.0, 25.0}},
+                         {"label", std::string("rot_") + names[axis] + (deg < 0 ? "-2" : "+2")}});
+    }
+  }
+  std::ofstream(p) << nlohmann::json{{"name", "weak"},
+                                     {"description", "six small rotations"},
+                                     {"targets", targets}}
+                          .dump(2);
+}
+
+bool has(const std::string& text, const std::string& what) {
+  return text.find(what) != std::string::npos;
+}
+
+}  // namespace
+
+TEST_CASE("gate: aecal solve of a weak collection exits 5 and export refuses it") {
+  Dir d;
+  writeWeakProtocol(d.path / "weak.json");
+  const std::string data = (d.path / "weak.csv").string();
+  REQUIRE(aecal(d, "simulate --protocol " + (d.path / "weak.json").string() + " -o " + data)
+              .status == 0);
+  const std::string result = (d.path / "weak.result.json").string();
+  const Ran solved = aecal(d, "solve " + data + " -o " + result);
+  INFO(solved.out);
+  CHECK(solved.status == 5);
+  // The verdict comes before X, and names the bound.
+  const std::size_t verdict = solved.out.find("verdict: NOT USABLE: worst corner sigma");
+  CHECK(verdict != std::string::npos);
+  CHECK(verdict < solved.out.find("X = tool_T_image"));
+  CHECK(has(solved.out, "is above the bound 0.8 mm (--max-corner-sigma)"));
+  const nlohmann::json j = nlohmann::json::parse(slurp(result));
+  CHECK(j.at("gate").at("verdict") == "not usable");
+  CHECK(j.at("gate").at("worst_corner_sigma_mm").get<double>() > 0.8);
+
+  const fs::path tfm = d.path / "x.tfm";
+  const Ran refused = aecal(d, "export " + result + " --format tfm -o " + tfm.string());
+  INFO(refused.out);
+  CHECK(refused.status == 5);
+  CHECK(has(refused.out, "calibrated but not usable"));
+  CHECK_FALSE(fs::exists(tfm));
+  const Ran forced = aecal(d, "export " + result + " --format tfm --force -o " + tfm.string());
+  CHECK(forced.status == 0);
+  CHECK(fs::exists(tfm));
+
+  const fs::path html = d.path / "r.html";
+  REQUIRE(aecal(d, "report " + result + " " + data + " -o " + html.string()).status == 0);
+  CHECK(has(slurp(html), "<p class=\"verdict bad\" id=\"gate\">NOT USABLE: worst corner sigma"));
+}
+
+TEST_CASE("gate: the same weak data pass when the bound is loosened on the command line") {
+  Dir d;
+  writeWeakProtocol(d.path / "weak.json");
+  const std::string data = (d.path / "weak.csv").string();
+  REQUIRE(aecal(d, "simulate --protocol " + (d.path / "weak.json").string() + " -o " + data)
+              .status == 0);
+  // Bounds far above anything six observations give: the gate alone changed the exit code.
+  const Ran loose = aecal(d, "solve " + data + " --max-corner-sigma 1e5 --max-rotation-sigma 179");
+  INFO(loose.out);
+  CHECK(loose.status == 0);
+  CHECK(has(loose.out, "verdict: Usable"));
+}
+
+TEST_CASE("gate: aecal collect of a weak protocol writes the result and exits 5") {
+  Dir d;
+  writeWeakProtocol(d.path / "weak.json");
+  const fs::path result = d.path / "run" / "result.json";
+  const Ran run = aecal(d, "collect --sim --protocol " + (d.path / "weak.json").string() +
+                               " --quiet -o " + result.string());
+  INFO(run.out);
+  CHECK(run.status == 5);
+  CHECK(has(run.out, "verdict: NOT USABLE"));
+  CHECK(has(run.out, "not usable: "));
+  REQUIRE(fs::exists(result));
+  CHECK(nlohmann::json::parse(slurp(result)).at("gate").at("verdict") == "not usable");
+}
+
+TEST_CASE("gate: rotations rounded like a tracker's export solve, with a warning") {
+  Dir d;
+  const std::string data = (d.path / "full.csv").string();
+  REQUIRE(aecal(d, "simulate --protocol full --seed 3 -o " + data).status == 0);
+  // Round every rotation entry to 3 decimals, as an optical tracker's export might: |R^T R - I|
+  // then reaches ~1e-3, beyond the 1e-6 of an exact rotation and within the 1e-2 projected.
+  std::istringstream in(slurp(data));
+  std::string line, text;
+  std::getline(in, line);
+  text = line + "\n";
+  std::vector<std::string> header;
+  {
+    std::stringstream h(line);
+    for (std::string f; std::getline(h, f, ',');) header.push_back(f);
+  }
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string out;
+    std::size_t k = 0;
+    for (std::string f; std::getline(row, f, ','); ++k) {
+      if (header.at(k).size() == 3 && header[k][0] == 'r' && std::isdigit(header[k][1])) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%.3f", std::stod(f));
+        f = b;
+      }
+      out += (k ? "," : "") + f;
+    }
+    text += out + "\n";
+  }
+  std::ofstream(data) << text;
+  const Ran solved = aecal(d, "solve " + data);
+  INFO(solved.out);
+  CHECK(solved.status == 0);
+  CHECK(has(solved.out, "warning: "));
+  CHECK(has(solved.out, "recorded rotations were not orthonormal within 1e-06"));
+  CHECK(has(solved.out, "verdict: Usable, with care"));
+}
