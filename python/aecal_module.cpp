@@ -18,6 +18,7 @@
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/evaluation.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/dataset_io.hpp"
@@ -192,8 +193,12 @@ std::string nameOf(const py::handle& obj, const char* kind, std::size_t i) {
 PyResult solve(const py::object& data, const std::string& solver, bool scale,
                const std::string& robust, double robust_scale, const std::string& frame,
                const py::object& init, const py::object& sigma, const std::string& outliers,
-               int bootstrap, bool leave_one_out, std::uint64_t seed) {
+               int bootstrap, bool leave_one_out, std::uint64_t seed, double max_corner_sigma,
+               double max_rotation_sigma, double max_scale_ratio) {
   aecal::SolveOptions o;
+  o.gate.max_corner_sigma_mm = max_corner_sigma;
+  o.gate.max_rotation_sigma_deg = max_rotation_sigma;
+  o.gate.max_scale_ratio = max_scale_ratio;
   o.solver = solver;
   o.scale = scale;
   o.robust = robust;
@@ -279,6 +284,9 @@ void registerErrors(py::module_& m) {
   static py::exception<aecal::IoError> io_error(m, "IoError", error.ptr());
   static py::exception<aecal::ParseError> parse_error(m, "ParseError", io_error.ptr());
   static py::exception<aecal::InvalidArgument> invalid(m, "InvalidArgument", error.ptr());
+  static py::exception<aecal::NotUsableError> not_usable(m, "NotUsableError", error.ptr());
+  not_usable.doc() =
+      "The quality gate calls the calibration not usable (export without force=True).";
   error.doc() = "Base of every aecal error; str(e) is the CLI's message.";
   parse_error.doc() =
       "Malformed file content: str(e) is 'file:line:col: what'; also .file, .line, .column.";
@@ -295,6 +303,8 @@ void registerErrors(py::module_& m) {
       io_error(e.what());
     } catch (const aecal::InvalidArgument& e) {
       invalid(e.what());
+    } catch (const aecal::NotUsableError& e) {
+      not_usable(e.what());
     } catch (const aecal::Error& e) {
       error(e.what());
     }
@@ -445,6 +455,25 @@ PYBIND11_MODULE(aecal, m) {
       .def_property_readonly("usable", [](const PyResult& p) {
         return p.r.observability.observable && p.r.summary.usable();
       })
+      .def_property_readonly("warnings", [](const PyResult& p) { return p.r.warnings; })
+      .def_property_readonly(
+          "gate",
+          [](const PyResult& p) {
+            const aecal::GateVerdict v = aecal::applyGate(p.r);
+            py::dict d;
+            d["verdict"] = aecal::toString(v.level);
+            d["usable"] = v.usable();
+            d["headline"] = v.headline;
+            d["reasons"] = v.reasons;
+            d["worst_corner_sigma_mm"] = v.worst_corner_sigma_mm;
+            d["rotation_sigma_deg"] = v.rotation_sigma_deg;
+            d["max_corner_sigma_mm"] = v.criteria.max_corner_sigma_mm;
+            d["max_rotation_sigma_deg"] = v.criteria.max_rotation_sigma_deg;
+            d["max_scale_ratio"] = v.criteria.max_scale_ratio;
+            return d;
+          },
+          "The quality gate's verdict (docs/solvers.md): 'usable', 'marginal' or 'not usable', "
+          "with the headline, the reasons, the sigmas and their bounds.")
       .def_property_readonly("bootstrap", [](const PyResult& p) { return spread(p.bootstrap); })
       .def_property_readonly("leave_one_out", [](const PyResult& p) { return spread(p.leave_one_out); })
       .def_property_readonly("truth_errors", [](const PyResult& p) -> py::object {
@@ -476,11 +505,15 @@ PYBIND11_MODULE(aecal, m) {
         py::arg("scale") = false, py::arg("robust") = "none", py::arg("robust_scale") = 3.0,
         py::arg("frame") = "image", py::arg("init") = "closed-form", py::arg("sigma") = py::none(),
         py::arg("outliers") = "auto", py::arg("bootstrap") = 0, py::arg("leave_one_out") = false,
-        py::arg("seed") = 1,
+        py::arg("seed") = 1, py::arg("max_corner_sigma") = aecal::GateCriteria{}.max_corner_sigma_mm,
+        py::arg("max_rotation_sigma") = aecal::GateCriteria{}.max_rotation_sigma_deg,
+        py::arg("max_scale_ratio") = aecal::GateCriteria{}.max_scale_ratio,
         "Solves a data set (aecal.Dataset or a path) for X, with the options of 'aecal solve' "
         "(docs/cli.md). init: 'identity', 'closed-form', a result path, an aecal.Result or a "
         "(4, 4) array. sigma: (LAT, ELEV, AX) [mm] or 'LAT,ELEV,AX'. Returns an aecal.Result "
-        "also when the data cannot determine X (result.observability.observable is False).");
+        "also when the data cannot determine X (result.observability.observable is False). "
+        "max_corner_sigma [mm], max_rotation_sigma [deg], max_scale_ratio: the quality gate's "
+        "bounds (result.gate).");
 
   py::class_<PyEvaluation>(m, "Evaluation",
                            "Calibrations (rows a) on data sets (columns b), as 'aecal evaluate'.")
@@ -584,7 +617,7 @@ PYBIND11_MODULE(aecal, m) {
       [](const py::object& result, const std::string& format, const py::object& output,
          const std::vector<double>& spacing, const std::vector<int>& image_size,
          const std::vector<double>& origin_px, const std::string& parent, const std::string& child,
-         const std::string& date) {
+         const std::string& date, bool force) {
         const PyResult r = resultArg(result);
         aecal::io::ExportOptions o;
         o.format = format;
@@ -593,6 +626,7 @@ PYBIND11_MODULE(aecal, m) {
         o.origin_px = origin_px;
         o.frames = {parent, child};
         o.date = date;
+        o.force = force;
         const std::string text = aecal::io::exportCalibration(r.r, o, r.source);
         if (!output.is_none()) aecal::io::writeExportFile(pathString(output), text);
         return text;
@@ -600,8 +634,9 @@ PYBIND11_MODULE(aecal, m) {
       py::arg("result"), py::arg("format"), py::arg("output") = py::none(), py::kw_only(),
       py::arg("spacing") = std::vector<double>{}, py::arg("image_size") = std::vector<int>{},
       py::arg("origin_px") = std::vector<double>{}, py::arg("parent") = "tool0",
-      py::arg("child") = "us_image", py::arg("date") = "",
+      py::arg("child") = "us_image", py::arg("date") = "", py::arg("force") = false,
       "Exports X as 'aecal export' does: format 'tfm' (3D Slicer / ITK), 'plus' (needs "
       "image_size=(W, H) and spacing unless the result estimated it), 'ros' or 'urdf'. The text "
-      "is read back and checked against X; written to `output` if given, and returned.");
+      "is read back and checked against X; written to `output` if given, and returned. A result "
+      "the quality gate calls not usable raises aecal.NotUsableError unless force=True.");
 }

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/export.hpp"
 #include "aecal/io/io.hpp"
@@ -25,6 +26,7 @@ struct ExportArgs {
   std::vector<double> origin_px;  ///< u, v [px]
   std::string parent = "tool0";
   std::string child = "us_image";
+  bool force = false;  ///< export a result the quality gate calls not usable
 };
 
 void runExport(const ExportArgs& a) {
@@ -41,6 +43,11 @@ void runExport(const ExportArgs& a) {
   o.image_size_px = a.image_size;
   o.origin_px = a.origin_px;
   o.frames = {a.parent, a.child};
+  o.force = a.force;
+  if (const aecal::GateVerdict v = aecal::applyGate(r); !v.usable() && a.force) {
+    fmt::print(stderr, "aecal export: --force: exporting a result the gate calls not usable: {}\n",
+               v.reasons.front());
+  }
   // Built and read back against X by the library (aecal/io/export.hpp).
   const std::string text = aecal::io::exportCalibration(r, o, a.result);
   if (to_stdout) {
@@ -88,6 +95,9 @@ const bool registered = aecal::cli::registerCommand(
        cmd->add_option("--parent", args->parent, "ros/urdf: tooltip frame name")
            ->capture_default_str();
        cmd->add_option("--child", args->child, "ros/urdf: image frame name")->capture_default_str();
+       cmd->add_flag("--force", args->force,
+                     "Export even when the quality gate calls the result not usable (exit 5 "
+                     "without it)");
        cmd->callback([args] { runExport(*args); });
      }});
 

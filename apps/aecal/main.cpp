@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
     return code == 0 ? aecal::cli::kOk : aecal::cli::kUsage;
   } catch (const aecal::cli::Exit& e) {
     return e.code;
+  } catch (const aecal::NotUsableError& e) {  // the quality gate (aecal/core/gate.hpp)
+    std::fflush(stdout);
+    fmt::print(stderr, "aecal: {}\n", e.what());
+    return aecal::cli::kTooUncertain;
   } catch (const aecal::Error& e) {
     std::fflush(stdout);
     fmt::print(stderr, "aecal: error: {}\n", e.what());

@@ -212,3 +212,22 @@ def test_example_script_solves_a_recording_and_writes_a_slicer_transform(tmp_pat
     assert p.returncode == 0, p.stderr
     assert "pixel spacing [mm/px]" in p.stdout and f"wrote {out}" in p.stdout
     assert out.read_text().startswith("#Insight Transform File V1.0")
+
+
+def test_gate_verdict_and_export_refusal_as_in_the_cli(tmp_path):
+    # A corner bound of 0.05 mm is far below what 20 observations with ~0.3 mm residuals give
+    # (docs/solvers.md "The quality gate"), so both front ends must call the result not usable.
+    out = tmp_path / "cli.result.json"
+    p = cli("solve", EXAMPLE, "--max-corner-sigma", "0.05", "-o", str(out), check=False)
+    assert p.returncode == 5, p.stdout + p.stderr
+    j = json.loads(out.read_text())
+    r = aecal.solve(EXAMPLE, max_corner_sigma=0.05)
+    assert r.gate["verdict"] == j["gate"]["verdict"] == "not usable"
+    assert r.gate["headline"] == j["gate"]["headline"]
+    assert r.gate["worst_corner_sigma_mm"] > 0.05
+    with pytest.raises(aecal.NotUsableError, match="calibrated but not usable"):
+        aecal.export(r, "tfm")
+    assert "Transform" in aecal.export(r, "tfm", force=True)
+    # The default bounds are the CLI's.
+    d = aecal.solve(EXAMPLE)
+    assert d.gate["max_corner_sigma_mm"] == 0.8 and d.gate["max_rotation_sigma_deg"] == 1.5

@@ -80,6 +80,7 @@ PipelineOptions toPipelineOptions(const SolveOptions& a) {
   if (a.outliers == "ransac") o.outliers = OutlierPolicy::Always;
   if (a.outliers == "keep") o.outliers = OutlierPolicy::Never;
   o.ransac.seed = a.seed;
+  o.gate = a.gate;
   if (a.init == "identity") {
     o.init = InitKind::Identity;
   } else if (a.init == "closed-form") {

@@ -9,6 +9,7 @@
 #include <fmt/core.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/gate.hpp"
 #include "aecal/io/export.hpp"
 
 namespace aecal::io {
@@ -78,6 +79,13 @@ std::string exportCalibration(const CalibrationResult& r, const ExportOptions& a
         "{} holds no usable calibration (observability: {}; solver: {}); solve again with more "
         "varied poses before exporting",
         result_name, r.observability.verdict, r.summary.termination));
+  }
+  // The quality gate by the bounds stored in the result (docs/solvers.md "The quality gate").
+  if (const GateVerdict v = applyGate(r); !v.usable() && !a.force) {
+    throw NotUsableError(fmt::format(
+        "{} is calibrated but not usable: {}. Nothing written: collect more varied poses and "
+        "solve again, or export it anyway with --force",
+        result_name, v.reasons.front()));
   }
   const Eigen::Isometry3d& X = r.tool_T_image;
   const std::string source = "the " + a.format + " export of " + result_name;

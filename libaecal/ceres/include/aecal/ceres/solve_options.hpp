@@ -35,6 +35,7 @@ struct SolveOptions {
   int bootstrap = 0;           ///< --bootstrap N (0: none)
   bool leave_one_out = false;  ///< --leave-one-out
   std::uint64_t seed = 1;      ///< --seed of RANSAC and the bootstrap
+  GateCriteria gate;           ///< --max-corner-sigma ... (aecal/core/gate.hpp)
 };
 
 /// Parses --sigma's "LAT,ELEV,AX" [mm]; InvalidArgument naming the bad item otherwise.

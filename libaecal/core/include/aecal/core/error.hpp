@@ -40,6 +40,13 @@ class ConnectionError : public IoError {
   using IoError::IoError;
 };
 
+/// A calibration the quality gate calls not usable was asked to be used (exported) without
+/// being forced (aecal/core/gate.hpp); the CLI leaves with exit 5.
+class NotUsableError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// The robot stopped on its own (protective stop, emergency stop, workspace refusal).
 class RobotStopError : public Error {
  public:

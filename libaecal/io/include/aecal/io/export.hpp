@@ -82,11 +82,14 @@ struct ExportOptions {
   std::vector<double> origin_px;          ///< plus: u, v; empty: middle column, row 0
   RosFrames frames;                       ///< ros, urdf
   std::string date;                       ///< plus Date attribute; empty: now (local time)
+  bool force = false;  ///< export even when the quality gate says not usable (--force)
 };
 
 /// The export text of `result` in `options.format`, read back and compared with X (within
 /// 1e-9) before it is returned. InvalidArgument when `result` is not a usable calibration
-/// (naming `result_name`), for an unknown format or missing PLUS geometry (naming the option).
+/// (naming `result_name`), for an unknown format or missing PLUS geometry (naming the option);
+/// NotUsableError when the quality gate (aecal/core/gate.hpp, by the result's own bounds) says
+/// not usable and `options.force` is false.
 std::string exportCalibration(const CalibrationResult& result, const ExportOptions& options,
                               const std::string& result_name);
 
