@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/localisation.hpp"
 #include "aecal/core/protocol.hpp"
 #include "aecal/io/io.hpp"
 #include "aecal/io/output.hpp"
@@ -37,6 +38,9 @@ struct SimulateArgs {
   std::string config;
   std::string output = "data.csv";
   int remounts = 0;
+  /// SOS the localisation assumes [m/s]; unset: the water's, as `aecal collect` localises
+  /// (unless the config file sets probe.sos_m_per_s).
+  std::optional<double> assumed_sos_m_per_s;
   aecal::sim::SimulateOptions options;
   bool print_config = false;
 };
@@ -55,7 +59,8 @@ std::pair<std::size_t, std::size_t> lineColumn(const std::string& text, std::siz
   return {line, column};
 }
 
-aecal::sim::SimConfig readConfig(const std::string& file) {
+/// The config file's simulator parameters, and whether it sets probe.sos_m_per_s itself.
+aecal::sim::SimConfig readConfig(const std::string& file, bool* sets_sos) {
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     throw aecal::IoError(
@@ -69,6 +74,8 @@ aecal::sim::SimConfig readConfig(const std::string& file) {
     const auto [line, column] = lineColumn(text, e.byte == 0 ? 0 : e.byte - 1);
     throw aecal::ParseError(file, line, column, std::string("invalid JSON: ") + e.what());
   }
+  *sets_sos = j.is_object() && j.contains("probe") && j["probe"].is_object() &&
+              j["probe"].contains("sos_m_per_s");
   try {
     return j.get<aecal::sim::SimConfig>();
   } catch (const aecal::InvalidArgument& e) {
@@ -91,8 +98,17 @@ std::string fmtVector(const Eigen::Vector3d& v) {
 }
 
 void runSimulate(const SimulateArgs& a, const std::string& command_line) {
-  aecal::sim::SimConfig config = a.config.empty() ? aecal::sim::SimConfig{} : readConfig(a.config);
+  bool config_sets_sos = false;
+  aecal::sim::SimConfig config =
+      a.config.empty() ? aecal::sim::SimConfig{} : readConfig(a.config, &config_sets_sos);
   if (a.seed) config.seed = *a.seed;
+  // The localisation's SOS: --assumed-sos, else the config file's, else the water's at its
+  // temperature (what `aecal collect` uses): no SOS error unless asked for one.
+  if (a.assumed_sos_m_per_s) {
+    config.probe.sos_m_per_s = *a.assumed_sos_m_per_s;
+  } else if (!config_sets_sos) {
+    config.probe.sos_m_per_s = aecal::waterSpeedOfSoundMPerS(config.water.temperature_c);
+  }
   if (a.print_config) {
     fmt::print("{}\n", nlohmann::json(config).dump(2));
     return;
@@ -145,6 +161,7 @@ std::string defaultsFooter() {
       "  aecal simulate --protocol quick --seed 7 -o quick.csv\n"
       "  aecal simulate --protocol full --seed 1 --config sim.json -o full.json\n"
       "  aecal simulate --protocol my_protocol.json --seed 3 --remounts 1 -o after_remount.csv\n"
+      "  aecal simulate --protocol full --assumed-sos 1540 -o sos_error.csv  # 3.9 % axial error\n"
       "Exit status: 0 on success, 1 if a file cannot be read or written or a parameter is out\n"
       "of range (the message names it).";
   return text;
@@ -178,6 +195,11 @@ std::string defaultsFooter() {
        sub->add_option("--placement-error-mm", args->options.placement_error_mm,
                        "Error of the AE's image position against the target [mm, 1 sigma]")
            ->capture_default_str();
+       sub->add_option("--assumed-sos", args->assumed_sos_m_per_s,
+                       "Speed of sound the localisation assumes [m/s] (default: the water's at "
+                       "its temperature,\nas aecal collect uses; e.g. 1540, the scanner's "
+                       "default, for an SOS-error data set)")
+           ->check(CLI::Range(500.0, 3000.0));
        sub->add_option("--readings", args->options.readings_per_observation,
                        "Readings per observation; the one with the highest TC is recorded")
            ->capture_default_str();
@@ -191,6 +213,8 @@ std::string defaultsFooter() {
          if (args->seed) line += " --seed " + std::to_string(*args->seed);
          if (!args->config.empty()) line += " --config " + args->config;
          if (args->remounts > 0) line += " --remounts " + std::to_string(args->remounts);
+         if (args->assumed_sos_m_per_s)
+           line += fmt::format(" --assumed-sos {}", *args->assumed_sos_m_per_s);
          runSimulate(*args, line);
        });
      }});

@@ -41,6 +41,7 @@ struct SolveArgs {
   std::string init = "closed-form";
   std::string sigma;
   std::string outliers = "auto";
+  std::string noise = "auto";
   int bootstrap = 0;
   bool leave_one_out = false;
   unsigned long long seed = 1;
@@ -142,6 +143,7 @@ void run(const SolveArgs& a) {
   if (!a.sigma.empty()) o.refine.sigma = parseSigma(a.sigma);
   if (a.outliers == "ransac") o.outliers = aecal::OutlierPolicy::Always;
   if (a.outliers == "keep") o.outliers = aecal::OutlierPolicy::Never;
+  o.noise = *aecal::noiseModeFromString(a.noise);
   o.ransac.seed = a.seed;
   if (a.init == "identity") {
     o.init = aecal::InitKind::Identity;
@@ -189,16 +191,41 @@ void run(const SolveArgs& a) {
     }
   }
   printResiduals(r);
+  if (r.noise_model) fmt::print(g_human, "noise model: {}\n", r.noise_model->reason);
+  if (r.scale_test) fmt::print(g_human, "scale test: {}\n", r.scale_test->message);
   if (r.corner_sigma_mm) {
     fmt::print(g_human, "predicted corner sigma (covariance) [mm]: {}\n", vec4(*r.corner_sigma_mm));
   }
 
   nlohmann::json extra = nlohmann::json::object();
   extra["provenance"] = {{"command", "aecal solve"}, {"data", a.data},     {"solver", a.solver},
-                         {"init", a.init},           {"robust", a.robust}, {"frame", a.frame}};
+                         {"init", a.init},           {"robust", a.robust}, {"frame", a.frame},
+                         {"noise", a.noise}};
+  auto vec = [](const auto& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  if (r.noise_model) {  // docs/formats.md "noise_model"
+    const aecal::NoiseModelReport& n = *r.noise_model;
+    extra["noise_model"] = {{"model", n.model},
+                            {"reason", n.reason},
+                            {"stated_sigma_mm", vec(n.stated_mm)},
+                            {"sigma_mm", vec(n.used_mm)},
+                            {"dof_per_axis", vec(n.dof)},
+                            {"resolved", n.resolved}};
+  }
+  if (r.scale_test && r.scale_test->tested) {  // docs/formats.md "scale_test"
+    const aecal::ScaleTestReport& t = *r.scale_test;
+    extra["scale_test"] = {{"scale", vec(t.scale)},         {"sigma", vec(t.sigma)},
+                           {"z", vec(t.z)},                 {"statistic", t.statistic},
+                           {"p_value", t.p_value},          {"significant", t.significant},
+                           {"implied_sos_m_per_s", t.implied_sos_m_per_s},
+                           {"message", t.message}};
+  }
   if (r.summary.converged && (a.bootstrap > 0 || a.leave_one_out)) {
     aecal::RefineOptions ro = o.refine;
     ro.estimate_scale = r.scale_estimated;
+    if (r.noise_model) {  // the weights of the final fit (docs/solvers.md "Noise model")
+      const Eigen::Vector3d& w = r.noise_model->weights_mm;
+      if (w.minCoeff() > 0) ro.sigma = {w[0], w[1], w[2]};
+    }
     ro.probe = d.probe;
     if (a.bootstrap > 0) {
       const aecal::CornerSpread b =
@@ -281,11 +308,17 @@ void run(const SolveArgs& a) {
                        "With auto, a FILE adds a Ceres run from it; the lower cost wins")
            ->capture_default_str();
        sub->add_option("--sigma", a->sigma,
-                       "Image noise 1-sigma LAT,ELEV,AX in mm (default 0.1,0.3,0.05): weights "
-                       "the residual,\nsets the outlier threshold and scales the covariance");
+                       "Image noise 1-sigma LAT,ELEV,AX in mm (default 0.1,0.3,0.05): the prior "
+                       "noise model\n(the start of the weights; the model itself with --noise "
+                       "stated or few observations)");
+       sub->add_option("--noise", a->noise,
+                       "Noise model: auto (estimated from the residuals with >= 8 residual dof "
+                       "per axis,\nelse --sigma); estimated; stated (--sigma as given)")
+           ->check(CLI::IsMember({"auto", "estimated", "stated"}))
+           ->capture_default_str();
        sub->add_option("--outliers", a->outliers,
-                       "auto: RANSAC when a residual exceeds 4.03 sigma; ransac: always; keep: "
-                       "never")
+                       "auto: RANSAC when more residuals are large than chance predicts at this "
+                       "n;\nransac: always; keep: never")
            ->check(CLI::IsMember({"auto", "ransac", "keep"}))
            ->capture_default_str();
        sub->add_option("--bootstrap", a->bootstrap,
@@ -306,10 +339,13 @@ void run(const SolveArgs& a) {
            "1-sigma of the image corners A-D from the covariance (what repeated calibrations\n"
            "would scatter by), optional bootstrap / leave-one-out spreads and, for simulated\n"
            "data with ground truth, the true errors.\n"
-           "Noise model: residuals X^-1 B^-1 P - p in the image frame, divided by --sigma per\n"
-           "axis (lateral x, elevational y = distance from the mid-plane, axial z). The\n"
-           "covariance is scaled up by the reduced chi-square when the residuals are larger\n"
-           "than --sigma says, never down.\n"
+           "Noise model: residuals X^-1 B^-1 P - p in the image frame, divided by a sigma per\n"
+           "axis (lateral x, elevational y = distance from the mid-plane, axial z). With at\n"
+           "least 8 residual dof per axis (n - 3, or n - 11/3 with the scale) the sigmas are\n"
+           "estimated from the residuals; with fewer, --sigma is used and the covariance is\n"
+           "scaled up by the reduced chi-square, never down. The line 'noise model:' says\n"
+           "which. Unless the scale is estimated, the lateral and axial scales are tested\n"
+           "against 1 (a wrong SOS) and estimated when the data reject 1 ('scale test:').\n"
            "Examples:\n"
            "  aecal solve run.csv -o run.result.json\n"
            "  aecal solve run.csv --bootstrap 1000            # expected repeatability\n"

@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "aecal/core/error.hpp"
 #include "aecal/core/observability.hpp"
 #include "aecal/core/se3.hpp"
 #include "aecal/core/uncertainty.hpp"
@@ -34,13 +35,14 @@ struct State {
   Eigen::Vector3d P = Eigen::Vector3d::Zero();      // [mm]
   Eigen::Vector2d s = Eigen::Vector2d::Ones();
 
-  /// x ⊞ d: X T(rho) R(omega), P + dP, s + ds (the scale only when estimated).
+  /// x ⊞ d: X T(rho) R(omega), P + dP, s exp(ds) (the scale only when estimated). The scale
+  /// moves in log space, so it stays positive whatever the step (docs/solvers.md "Scale").
   State plus(const Vector11& d, bool with_scale) const {
     State n;
     n.R = R * so3::exp(Eigen::Vector3d(d.segment<3>(3)));
     n.t = t + R * d.head<3>();
     n.P = P + d.segment<3>(6);
-    n.s = with_scale ? Eigen::Vector2d(s + d.tail<2>()) : s;
+    n.s = with_scale ? Eigen::Vector2d(s.cwiseProduct(d.tail<2>().array().exp().matrix())) : s;
     return n;
   }
 
@@ -119,7 +121,7 @@ class Evaluator {
       Eigen::Vector3d e;
       if (frame_ == ResidualFrame::Image) {
         // e = W (R^T (tool_T_base P - t) - s∘p); d/d rho = -W, d/d omega = W hat(y),
-        // d/dP = W R^T tool_R_base, d/ds = -W (p_x e_x, p_z e_z), y = X^-1 B^-1 P.
+        // d/dP = W R^T tool_R_base, d/d log s = -W (s_x p_x e_x, s_z p_z e_z), y = X^-1 B^-1 P.
         const Eigen::Matrix3d RtRtb = Rt * r.R;
         const Eigen::Vector3d y = RtRtb * x.P + Rt * (r.t - x.t);
         e = (y - q).cwiseProduct(w_);
@@ -131,11 +133,11 @@ class Evaluator {
         J.block<3, 3>(0, 3) = hat(y);
         J.block<3, 3>(0, 6) = RtRtb;
         J.block<3, 2>(0, 9).setZero();
-        J(0, 9) = -r.p.x();
-        J(2, 10) = -r.p.z();
+        J(0, 9) = -q.x();
+        J(2, 10) = -q.z();
       } else {
         // e = w (R_B (R s∘p + t) + t_B - P); d/d rho = w R_B R, d/d omega = -w R_B R hat(s∘p),
-        // d/dP = -w I, d/ds = w R_B R (p_x e_x, p_z e_z).
+        // d/dP = -w I, d/d log s = w R_B R (s_x p_x e_x, s_z p_z e_z).
         const Eigen::Matrix3d RbR = r.R * x.R;
         e = (RbR * q + r.R * x.t + r.t - x.P).cwiseProduct(w_);
         if (!H) {
@@ -145,8 +147,8 @@ class Evaluator {
         J.block<3, 3>(0, 0) = RbR;
         J.block<3, 3>(0, 3) = -RbR * hat(q);
         J.block<3, 3>(0, 6) = -Eigen::Matrix3d::Identity();
-        J.col(9) = RbR.col(0) * r.p.x();
-        J.col(10) = RbR.col(2) * r.p.z();
+        J.col(9) = RbR.col(0) * q.x();
+        J.col(10) = RbR.col(2) * q.z();
       }
       J = w_.asDiagonal() * J;
       const double sq = e.squaredNorm();
@@ -476,3 +478,49 @@ DenseRun denseLm(const std::vector<Observation>& observations, const Calibration
 }
 
 }  // namespace aecal::refine_detail
+
+namespace aecal {
+
+NoiseComponents noiseComponents(const std::vector<Observation>& observations,
+                                const CalibrationResult& at, const RefineOptions& options) {
+  std::string why;
+  if (!options.isValid(&why)) throw InvalidArgument("noiseComponents: " + why);
+  if (options.frame != ResidualFrame::Image) {
+    throw InvalidArgument("noiseComponents: the noise model is per image axis; use the image frame");
+  }
+  // The Jacobian of the generic path (dense_lm.cpp, Evaluator::evaluateGeneric), image frame,
+  // with the log-scale columns whether or not the scale is estimated (the scale test needs them).
+  NoiseComponents c;
+  c.n = observations.size();
+  for (auto& M : c.M) M.setZero();
+  const Eigen::Vector3d w = options.sigma.vector().cwiseInverse();
+  const Eigen::Matrix3d R = at.tool_T_image.linear();
+  const Eigen::Matrix3d Rt = R.transpose();
+  const Eigen::Vector3d t = at.tool_T_image.translation();
+  Eigen::Matrix<double, 11, 1> row;
+  for (const Observation& o : observations) {
+    const Eigen::Matrix3d Rb_t = o.base_T_tool.linear().transpose();
+    const Eigen::Vector3d tb = -(Rb_t * o.base_T_tool.translation());
+    const Eigen::Matrix3d A = Rt * Rb_t;
+    const Eigen::Vector3d y = A * at.P_base + Rt * (tb - t);
+    const Eigen::Vector3d q = scaledImagePoint(o.p_image, at.scale);
+    const Eigen::Vector3d e = (y - q).cwiseProduct(w);
+    const Eigen::Matrix3d Y = hat(y);
+    for (int k = 0; k < 3; ++k) {
+      // Row k of W [-I | hat(y) | A | -(q_x e_x, q_z e_z)] (the generic path's Jacobian).
+      row.setZero();
+      row[k] = -w[k];
+      row.segment<3>(3) = w[k] * Y.row(k).transpose();
+      row.segment<3>(6) = w[k] * A.row(k).transpose();
+      if (k == 0) row[9] = -w[0] * q.x();
+      if (k == 2) row[10] = -w[2] * q.z();
+      c.M[k].selfadjointView<Eigen::Upper>().rankUpdate(row);
+      c.sum_sq[k] += e[k] * e[k];
+      c.g.noalias() += e[k] * row;
+    }
+  }
+  for (auto& M : c.M) M = Eigen::Matrix<double, 11, 11>(M.selfadjointView<Eigen::Upper>());
+  return c;
+}
+
+}  // namespace aecal

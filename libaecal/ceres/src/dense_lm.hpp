@@ -21,7 +21,8 @@ namespace aecal::refine_detail {
 
 /// Tangent of the parameters: xi = (rho [mm], omega [rad]) of the right perturbation
 /// X exp(xi^) (applied as X T(rho) R(omega), equal to first order), then P [mm], then the
-/// scales (s_x, s_z). With estimate_scale off the last two are held fixed.
+/// log scales (log s_x, log s_z): a step multiplies the scale by exp(ds), so it can never turn
+/// negative (docs/solvers.md). With estimate_scale off the last two are held fixed.
 using Matrix11 = Eigen::Matrix<double, 11, 11>;
 using Vector11 = Eigen::Matrix<double, 11, 1>;
 

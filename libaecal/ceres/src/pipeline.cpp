@@ -2,12 +2,19 @@
 #include "aecal/ceres/pipeline.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include "aecal/core/closed_form.hpp"
+#include "aecal/core/localisation.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/observability.hpp"
 
@@ -64,25 +71,265 @@ void fillResidualsAll(const std::vector<Observation>& obs, CalibrationResult& r)
   }
 }
 
+/// An estimated sigma below this fraction of the stated one is taken as that (noise-free data:
+/// the weights keep the stated proportions instead of rounding noise's).
+constexpr double kNoiseFloor = 1e-3;
+
+/// The fit is re-run with the estimated sigmas as weights when their proportions differ from
+/// the weights' by more than this factor (max ratio / min ratio). Weights off by a factor r
+/// between two equally informative groups keep an efficiency of 4r / (1 + r)^2: 0.89 at 2,
+/// i.e. at most ~6 % in sigma (the re-solve would cost the default solve a third of its time
+/// on 50 observations, docs/benchmarks.md); the covariance is the sandwich of the weights
+/// used either way, so it is right whether or not the fit is re-run.
+constexpr double kResolveRatio = 2.0;
+
+/// Per-axis sigmas of the image-frame residuals of `r` for the outlier test [mm], and their
+/// degrees of freedom: a first robust estimate (1.4826 x median |e_a|, the normal's MAD
+/// factor), then the RMS per axis over the observations whose norm whitened by it is within
+/// 4.03 (the core; the MAD alone has only ~40 % of the RMS's efficiency), each times
+/// sqrt(m / (m - k/3)) for the fitted parameters (m core observations); floored at
+/// kNoiseFloor of the stated sigma.
+struct TestSigmas {
+  NoiseSigmas sigma;
+  double dof = 0;
+};
+
+TestSigmas robustAxisSigmas(const std::vector<Observation>& obs, const CalibrationResult& r,
+                            double k_params, const NoiseSigmas& stated) {
+  std::vector<Eigen::Vector3d> e;
+  e.reserve(obs.size());
+  std::vector<double> a[3];
+  for (auto& v : a) v.reserve(obs.size());
+  for (const Observation& o : obs) {
+    e.push_back(imageResidualMm(o, r.tool_T_image, r.P_base, r.scale));
+    for (int k = 0; k < 3; ++k) a[k].push_back(std::abs(e.back()[k]));
+  }
+  const double n = static_cast<double>(obs.size());
+  Eigen::Vector3d mad;
+  for (int k = 0; k < 3; ++k) {
+    auto mid = a[k].begin() + static_cast<std::ptrdiff_t>(a[k].size() / 2);
+    std::nth_element(a[k].begin(), mid, a[k].end());
+    mad[k] = std::max(kNoiseFloor * stated.vector()[k],
+                      1.4826 * *mid * std::sqrt(n / std::max(1.0, n - k_params / 3.0)));
+  }
+  Eigen::Vector3d ss = Eigen::Vector3d::Zero();
+  double m = 0;
+  for (const Eigen::Vector3d& v : e) {
+    if (v.cwiseQuotient(mad).norm() <= kChi3Sigma999) {
+      ss += v.cwiseProduct(v);
+      m += 1;
+    }
+  }
+  TestSigmas t;
+  t.dof = m - k_params / 3.0;
+  if (t.dof < 1.0) {
+    t.sigma = {mad[0], mad[1], mad[2]};
+    t.dof = std::max(1.0, 0.4 * (n - k_params / 3.0));
+    return t;
+  }
+  Eigen::Vector3d s;
+  for (int k = 0; k < 3; ++k) {
+    s[k] = std::max(kNoiseFloor * stated.vector()[k], std::sqrt(ss[k] / t.dof));
+  }
+  t.sigma = {s[0], s[1], s[2]};
+  return t;
+}
+
+using Matrix11 = Eigen::Matrix<double, 11, 11>;
+
+/// H^-1 of the leading K x K block (K = 9 or 11) with the rank test of refine.cpp's covariance
+/// (eigenvalues lambda_min / lambda_max >= 1e-14), zero-padded to 11 x 11, or nullopt.
+/// Fixed-size: a dynamic-size eigensolver costs ~3x as much here.
+template <int K>
+std::optional<Matrix11> invertChecked(const Matrix11& H) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, K, K>> es(H.topLeftCorner<K, K>());
+  if (es.info() != Eigen::Success) return std::nullopt;
+  const Eigen::Matrix<double, K, 1> l = es.eigenvalues();
+  if (!(l(K - 1) > 0) || !(l(0) > 1e-14 * l(K - 1))) return std::nullopt;
+  Matrix11 out = Matrix11::Zero();
+  out.topLeftCorner<K, K>() =
+      es.eigenvectors() * l.cwiseInverse().asDiagonal() * es.eigenvectors().transpose();
+  return out;
+}
+
+/// The noise components at one solution (one pass over the observations), for the k = 9 or
+/// 11 fitted parameters.
+struct Components {
+  NoiseComponents c;
+  int k = 9;
+  double n = 0;
+  std::optional<Matrix11> H_inv;                          // k x k block, zero elsewhere
+  Eigen::Vector3d redundancy = Eigen::Vector3d::Zero();  // per axis: n - trace(H^-1 M_a)
+
+  /// `invert` false: no H^-1 (no covariance; redundancy n - k/3), for the stated model.
+  Components(NoiseComponents components, int k_params, bool invert = true)
+      : c(std::move(components)), k(k_params), n(static_cast<double>(c.n)) {
+    const Matrix11 H = c.M[0] + c.M[1] + c.M[2];
+    if (invert) H_inv = k == 11 ? invertChecked<11>(H) : invertChecked<9>(H);
+    for (int a = 0; a < 3; ++a) {
+      redundancy[a] = H_inv ? n - (*H_inv).cwiseProduct(c.M[a]).sum() : n - k / 3.0;
+    }
+  }
+  Components(const std::vector<Observation>& obs, const CalibrationResult& at,
+             const RefineOptions& ro, int k_params, bool invert = true)
+      : Components(noiseComponents(obs, at, ro), k_params, invert) {}
+
+  /// Variance-component estimate of the sigmas [mm], given the weights `w` the solution used:
+  /// sigma_a^2 = w_a^2 sum_i (e_ia / w_a)^2 / redundancy_a (Helmert / Foerstner).
+  Eigen::Vector3d estimate(const NoiseSigmas& w) const {
+    Eigen::Vector3d s;
+    for (int a = 0; a < 3; ++a) {
+      s[a] = w.vector()[a] * std::sqrt(c.sum_sq[a] / std::max(0.5, redundancy[a]));
+      s[a] = std::max(s[a], kNoiseFloor * w.vector()[a]);
+    }
+    return s;
+  }
+
+  /// Covariance of the k parameters (zero-padded) when the noise is `ratio` times the
+  /// weights' sigmas per axis: H^-1 (sum_a ratio_a^2 M_a) H^-1 (the sandwich; H^-1 when
+  /// ratio = 1).
+  std::optional<Matrix11> covariance(const Eigen::Vector3d& ratio) const {
+    if (!H_inv) return std::nullopt;
+    Matrix11 A = Matrix11::Zero();
+    for (int a = 0; a < 3; ++a) A += ratio[a] * ratio[a] * c.M[a];
+    const Matrix11 HA = H_inv->lazyProduct(A);
+    return Matrix11(HA.lazyProduct(*H_inv));
+  }
+};
+
+/// Water temperature [C] whose speed of sound (Marczak 1997) is `sos`, if within 0..74 C
+/// (where the formula rises monotonically).
+std::optional<double> waterTemperatureForSos(double sos) {
+  if (!(sos >= waterSpeedOfSoundMPerS(0.0) && sos <= waterSpeedOfSoundMPerS(74.0)))
+    return std::nullopt;
+  double lo = 0.0, hi = 74.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (waterSpeedOfSoundMPerS(mid) < sos ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/// v with `decimals` decimals (std::to_chars: snprintf was a fifth of a 14-point solve).
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  return r.ec == std::errc() ? std::string(buf, r.ptr) : std::string("?");
+}
+
+std::string sigmaText(const Eigen::Vector3d& s) {
+  return "lateral " + solver_detail::formatNumber(s[0]) + ", elevational " +
+         solver_detail::formatNumber(s[1]) + ", axial " + solver_detail::formatNumber(s[2]) +
+         " mm";
+}
+
+/// The score test of scale = (1, 1) at a solution that held it there (docs/solvers.md "Scale
+/// test"): the one-step estimate delta = -(H^-1 g)_s of (log s_x, log s_z) from the 11-parameter
+/// information H and gradient g, its covariance V = (H^-1 A H^-1)_ss under the noise model
+/// (`ratio` as in Components::covariance), and S = delta^T V^-1 delta ~ chi-square(2).
+ScaleTestReport scaleTest(const NoiseComponents& c, const Eigen::Vector3d& ratio, double alpha) {
+  ScaleTestReport t;
+  // The last two rows of H^-1 by one LDLT (no full inverse): U = H^-1 [e_9 e_10].
+  const Matrix11 H = c.M[0] + c.M[1] + c.M[2];
+  const Eigen::LDLT<Matrix11> ldlt(H);
+  const Eigen::Matrix<double, 11, 1> piv = ldlt.vectorD().cwiseAbs();
+  if (ldlt.info() != Eigen::Success || !(piv.minCoeff() > 1e-14 * piv.maxCoeff())) return t;
+  Eigen::Matrix<double, 11, 2> E = Eigen::Matrix<double, 11, 2>::Zero();
+  E(9, 0) = E(10, 1) = 1.0;
+  const Eigen::Matrix<double, 11, 2> U = ldlt.solve(E);
+  Matrix11 A = Matrix11::Zero();
+  for (int a = 0; a < 3; ++a) A += ratio[a] * ratio[a] * c.M[a];
+  t.tested = true;
+  const Eigen::Vector2d delta = -(U.transpose() * c.g);
+  const Eigen::Matrix2d Vs = U.transpose() * A * U;
+  t.statistic = delta.dot(Vs.ldlt().solve(delta));
+  t.p_value = std::exp(-0.5 * t.statistic);  // chi-square survival with 2 dof
+  t.scale = delta.array().exp().matrix();
+  t.sigma = t.scale.cwiseProduct(Vs.diagonal().cwiseSqrt());
+  t.z = (t.scale - Eigen::Vector2d::Ones()).cwiseQuotient(t.sigma);
+  t.significant = t.p_value < alpha;
+  return t;
+}
+
+/// The scale test's verdict in words; `t.scale`, `t.sigma`, `t.z` are the final estimate's
+/// when the scale was then estimated.
+std::string scaleMessage(ScaleTestReport& t, double alpha, const ProbeGeometry& probe) {
+  using solver_detail::formatNumber;
+  if (!t.tested) return "not run: the data do not determine the scales (rank deficient)";
+  if (!t.significant) {
+    return "scales consistent with 1 (lateral " + fixed(t.scale[0], 4) + " +- " +
+           fixed(t.sigma[0], 4) + ", axial " + fixed(t.scale[1], 4) + " +- " +
+           fixed(t.sigma[1], 4) + "; p = " + formatNumber(t.p_value) + ")";
+  }
+  std::string m;
+  const double crit = std::sqrt(-2.0 * std::log(alpha));  // |z| that alone would reject
+  if (std::abs(t.z[1]) >= std::min(3.0, crit) || std::abs(t.z[1]) >= std::abs(t.z[0])) {
+    t.implied_sos_m_per_s = probe.sos_m_per_s * t.scale[1];
+    m = "axial scale " + fixed(t.scale[1], 4) + " +- " + fixed(t.sigma[1], 4) + ", " +
+        fixed(std::abs(t.z[1]), 0) + " sigma from 1: the speed of sound used, " +
+        fixed(probe.sos_m_per_s, 0) + " m/s, looks wrong (the data imply " +
+        fixed(t.implied_sos_m_per_s, 0) + " m/s";
+    if (const auto T = waterTemperatureForSos(t.implied_sos_m_per_s)) {
+      m += ", water at " + fixed(*T, 1) + " C";
+    }
+    m += "; water at 20 C is " + fixed(waterSpeedOfSoundMPerS(20.0), 0) + " m/s)";
+  }
+  if (std::abs(t.z[0]) >= std::min(3.0, crit)) {
+    if (!m.empty()) m += "; ";
+    m += "lateral scale " + fixed(t.scale[0], 4) + " +- " + fixed(t.sigma[0], 4) + ", " +
+         fixed(std::abs(t.z[0]), 0) + " sigma from 1: the probe's aperture (" +
+         formatNumber(probe.aperture_mm) + " mm over " + std::to_string(probe.element_count) +
+         " elements) looks wrong";
+  }
+  return m + " (score test p = " + formatNumber(t.p_value) +
+         "). The scales were therefore estimated, as --scale does; better, fix the SOS (or "
+         "the probe geometry) and re-collect, or re-solve with --scale";
+}
+
 CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOptions& o,
-                          const RefineOptions& ro, bool estimate_scale) {
+                          const RefineOptions& ro_in, bool estimate_scale) {
   ClosedFormOptions cfo;
   cfo.estimate_scale = estimate_scale;
   const CalibrationResult cf = solveClosedForm(obs, cfo);
   std::vector<SolverSummary> stages = cf.stages;
   if (!cf.observability.observable) return unobservable(cf.observability, stages, "auto");
+  RefineOptions ro = ro_in;
 
-  // Outlier test on the closed form, with the threshold scaled up when the bulk of the
-  // residuals says the noise is larger than the stated sigmas (else every point is an outlier).
-  const double k = std::max(1.0, noiseScaleFactor(obs, cf, ro.sigma));
-  double worst = 0;
-  for (const Observation& ob : obs) {
-    worst =
-        std::max(worst, whitenedResidualNorm(ob, cf.tool_T_image, cf.P_base, ro.sigma, cf.scale));
+  // The noise model (docs/solvers.md "Noise model"): estimated from the residuals when there
+  // are at least min_noise_dof residual degrees of freedom per axis, n - k/3.
+  const int k_params = estimate_scale ? 11 : 9;
+  const bool image_plain = ro.frame == ResidualFrame::Image && ro.loss == RobustLoss::None;
+  auto dofPerAxis = [&](std::size_t n) { return static_cast<double>(n) - k_params / 3.0; };
+  // CovarianceScaling::Known declares the stated sigmas true: auto then keeps them.
+  const bool known = ro.covariance_scaling == CovarianceScaling::Known;
+  auto wantEstimate = [&](std::size_t n) {
+    if (!image_plain || o.noise == NoiseMode::Stated) return false;
+    if (known && o.noise == NoiseMode::Auto) return false;
+    return o.noise == NoiseMode::Estimated ? dofPerAxis(n) >= 1.0
+                                           : dofPerAxis(n) >= o.min_noise_dof;
+  };
+
+  // Outlier test on the closed form: per-axis robust sigmas from its residuals when the noise
+  // is estimated, else the stated sigmas scaled up by the bulk of the residuals (else every
+  // point is an outlier); then are there more large residuals than chance predicts at this n?
+  NoiseSigmas test_sigma = ro.sigma;
+  double k = 1.0, test_dof = 0.0;  // 0: the sigmas are taken as known
+  if (wantEstimate(obs.size())) {
+    const TestSigmas ts = robustAxisSigmas(obs, cf, k_params, ro.sigma);
+    test_sigma = ts.sigma;
+    test_dof = ts.dof;
+  } else {
+    k = std::max(1.0, noiseScaleFactor(obs, cf, ro.sigma));
+    test_sigma = {ro.sigma.lateral_mm * k, ro.sigma.elevational_mm * k, ro.sigma.axial_mm * k};
   }
-  const bool suspected = worst > o.outlier_threshold_sigma * k;
+  std::vector<double> norms;
+  norms.reserve(obs.size());
+  for (const Observation& ob : obs) {
+    norms.push_back(whitenedResidualNorm(ob, cf.tool_T_image, cf.P_base, test_sigma, cf.scale));
+  }
+  const OutlierEvidence evidence = outlierEvidence(std::move(norms), o.outlier_alpha, test_dof);
   const bool run_ransac = o.outliers == OutlierPolicy::Always ||
-                          (o.outliers == OutlierPolicy::WhenSuspected && suspected);
+                          (o.outliers == OutlierPolicy::WhenSuspected && evidence.suspected);
 
   std::vector<std::size_t> inliers(obs.size());
   for (std::size_t i = 0; i < obs.size(); ++i) inliers[i] = i;
@@ -90,22 +337,29 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   std::string route = "closed form";
   if (run_ransac) {
     RansacOptions rs = o.ransac;
-    rs.sigma.lateral_mm = ro.sigma.lateral_mm * k;
-    rs.sigma.elevational_mm = ro.sigma.elevational_mm * k;
-    rs.sigma.axial_mm = ro.sigma.axial_mm * k;
+    rs.sigma = test_sigma;
     rs.threshold_sigma = o.outlier_threshold_sigma;
     rs.estimate_scale = estimate_scale;
     RansacResult rr = ransac(obs, rs);
     stages.push_back(rr.summary);
+    std::string why = o.outliers == OutlierPolicy::Always
+                          ? "always"
+                          : std::to_string(evidence.count) + " residual(s) >= " +
+                                solver_detail::formatNumber(evidence.at_sigma) +
+                                " sigma, chance p = " +
+                                solver_detail::formatNumber(evidence.p_value);
     if (rr.found) {
       inliers = rr.inliers;
       start = rr.model;
-      route += " -> RANSAC (" + std::to_string(rr.rejected.size()) + " rejected)";
+      route += " -> RANSAC (" + why + "; " + std::to_string(rr.rejected.size()) + " rejected)";
     } else {
-      route += " -> RANSAC (" + rr.summary.termination + ", all observations kept)";
+      route += " -> RANSAC (" + why + "; " + rr.summary.termination +
+               ", all observations kept)";
     }
   }
   const std::vector<Observation> work = inliers.size() == obs.size() ? obs : subset(obs, inliers);
+  const bool estimate_noise = wantEstimate(work.size());
+  if (estimate_noise) ro.compute_covariance = false;  // the sandwich below replaces it
 
   CalibrationResult best = refine(work, start, ro);
   stages.push_back(best.summary);
@@ -125,6 +379,118 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
     }
   }
 
+  // Noise model and scale test at the refined solution.
+  NoiseModelReport nm;
+  nm.stated_mm = ro_in.sigma.vector();
+  nm.dof = Eigen::Vector3d::Constant(dofPerAxis(work.size()));
+  std::string noise_note, scale_note;
+  bool scale_applied = false;
+  std::optional<ScaleTestReport> scale_test;
+  if (image_plain && best.summary.converged) {
+    int kp = best.scale_estimated ? 11 : 9;
+    Components comp(work, best, ro, kp, estimate_noise);
+    Eigen::Vector3d ratio = Eigen::Vector3d::Ones();
+    auto noiseRatio = [&](const Components& c) -> Eigen::Vector3d {
+      if (estimate_noise) return c.estimate(ro.sigma).cwiseQuotient(ro.sigma.vector());
+      // Stated: CovarianceScaling as refine() applies it, uniform over the axes.
+      const double dof = 3.0 * static_cast<double>(work.size()) - c.k;
+      const double chi2 = dof > 0 ? c.c.sum_sq.sum() / dof : 1.0;
+      double f = 1.0;
+      if (ro.covariance_scaling == CovarianceScaling::Estimated) f = chi2;
+      if (ro.covariance_scaling == CovarianceScaling::Conservative) f = std::max(1.0, chi2);
+      return Eigen::Vector3d::Constant(std::sqrt(f));
+    };
+    ratio = noiseRatio(comp);
+    if (estimate_noise && ratio.maxCoeff() > kResolveRatio * ratio.minCoeff()) {
+      // The weights' proportions were off by more than 2x: re-solve once, warm, with the
+      // estimate (docs/solvers.md "Noise model").
+      const Eigen::Vector3d est = comp.estimate(ro.sigma);
+      ro.sigma = {est[0], est[1], est[2]};
+      best = refine(work, best, ro);
+      stages.push_back(best.summary);
+      comp = Components(work, best, ro, kp, estimate_noise);
+      ratio = noiseRatio(comp);
+      nm.resolved = true;
+    }
+    const bool test = o.test_scale && !best.scale_estimated;
+    if (test && best.summary.converged) {
+      // The same pass (its scale columns are always filled), the same noise model.
+      scale_test = scaleTest(comp.c, ratio, o.scale_test_alpha);
+      if (scale_test->significant) {
+        RefineOptions rs = ro;
+        rs.estimate_scale = true;
+        CalibrationResult s0 = best;
+        s0.scale = scale_test->scale;
+        CalibrationResult scaled = refine(work, s0, rs);
+        stages.push_back(scaled.summary);
+        if (scaled.summary.converged) {
+          best = std::move(scaled);
+          ro = rs;
+          kp = 11;
+          comp = Components(work, best, ro, kp);  // inverted: the scale's sigma below
+          ratio = noiseRatio(comp);
+          scale_applied = true;
+          route += " -> scale test rejected 1 -> refinement with scale";
+          // Report the estimate of the fit with the scale and its sigma under the noise model.
+          if (const auto C = comp.covariance(ratio)) {
+            scale_test->scale = best.scale;
+            scale_test->sigma = best.scale.cwiseProduct(
+                Eigen::Vector2d((*C)(9, 9), (*C)(10, 10)).cwiseSqrt());
+            scale_test->z = (best.scale - Eigen::Vector2d::Ones()).cwiseQuotient(scale_test->sigma);
+          }
+        }
+      }
+      scale_test->message = scaleMessage(*scale_test, o.scale_test_alpha, ro.probe);
+    }
+    nm.dof = comp.redundancy;
+    nm.used_mm = ro.sigma.vector().cwiseProduct(ratio);
+    if (estimate_noise) {
+      nm.model = "estimated";
+      nm.reason = "estimated from the residuals (variance components, " +
+                  fixed(comp.redundancy.minCoeff(), 1) + " residual dof per axis" +
+                  (o.noise == NoiseMode::Estimated
+                       ? ", as requested"
+                       : " >= " + solver_detail::formatNumber(o.min_noise_dof)) +
+                  "): " + sigmaText(nm.used_mm) + "; stated " + sigmaText(nm.stated_mm);
+      if (comp.redundancy.minCoeff() < o.min_noise_dof) {
+        nm.reason += " (few dof: the estimate is rough)";
+      }
+      if (const auto C = comp.covariance(ratio)) {
+        best.covariance_X = Eigen::Matrix<double, 6, 6>(C->topLeftCorner<6, 6>());
+        best.covariance_P = Eigen::Matrix3d(C->block<3, 3>(6, 6));
+        best.corner_sigma_mm = cornerSigmaMm(best.tool_T_image, *best.covariance_X, ro.probe);
+      } else {
+        best.covariance_X.reset();
+        best.covariance_P.reset();
+        best.corner_sigma_mm.reset();
+        noise_note = "; covariance not computed: the Jacobian is rank deficient at the solution";
+      }
+    } else {
+      nm.model = "stated";
+      if (o.noise == NoiseMode::Stated || known) {
+        nm.reason = std::string("stated, as requested (") +
+                    (known ? "covariance scaling Known" : "--noise stated") +
+                    "): " + sigmaText(nm.stated_mm);
+      } else {
+        nm.reason = "too few observations to estimate the noise (" +
+                    fixed(dofPerAxis(work.size()), 1) + " residual dof per axis < " +
+                    solver_detail::formatNumber(o.min_noise_dof) +
+                    "): the uncertainty rests on the stated sigmas, " + sigmaText(nm.stated_mm);
+      }
+      if (ratio[0] > 1.0) {
+        nm.reason += ", scaled by " + solver_detail::formatNumber(ratio[0]) +
+                     " (reduced chi-square " + solver_detail::formatNumber(ratio[0] * ratio[0]) +
+                     ")";
+      }
+    }
+  } else {
+    nm.model = "stated";
+    nm.used_mm = nm.stated_mm;
+    nm.reason = image_plain ? "stated: the refinement did not converge"
+                            : std::string("stated: the noise is estimated only for the "
+                                          "image-frame residual without a robust loss");
+  }
+
   CalibrationResult out = best;
   out.observability = cf.observability;
   out.stages = stages;
@@ -137,16 +503,23 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
       out.rejected.push_back(i);
     }
   }
+  nm.weights_mm = ro.sigma.vector();
+  out.noise_model = nm;
+  out.scale_test = scale_test;
   SolverSummary& s = out.summary;
   const SolverSummary ceres_summary = best.summary;
   s.solver = "auto";
   s.iterations = 0;
   for (const SolverSummary& st : stages) s.iterations += st.iterations;
-  s.message = route + ". " + ceres_summary.message;
+  s.message = route + ". " + ceres_summary.message + noise_note + "; noise model " +
+              nm.reason;
   if (k > 1.0) {
-    s.message += "; residuals suggest the noise is " + solver_detail::formatNumber(k) +
+    s.message += "; closed-form residuals suggest the noise is " +
+                 solver_detail::formatNumber(k) +
                  "x the stated sigmas (outlier threshold scaled to match)";
   }
+  if (scale_test) s.message += "; scale test: " + scale_test->message;
+  (void)scale_applied;
   return out;
 }
 
@@ -166,6 +539,25 @@ const char* toString(SolverKind kind) {
   return "auto";
 }
 
+const char* toString(NoiseMode mode) {
+  switch (mode) {
+    case NoiseMode::Auto:
+      return "auto";
+    case NoiseMode::Estimated:
+      return "estimated";
+    case NoiseMode::Stated:
+      return "stated";
+  }
+  return "auto";
+}
+
+std::optional<NoiseMode> noiseModeFromString(std::string_view name) {
+  for (NoiseMode m : {NoiseMode::Auto, NoiseMode::Estimated, NoiseMode::Stated}) {
+    if (name == toString(m)) return m;
+  }
+  return std::nullopt;
+}
+
 std::optional<SolverKind> solverKindFromString(std::string_view name) {
   for (SolverKind k :
        {SolverKind::Auto, SolverKind::ClosedForm, SolverKind::GradientDescent, SolverKind::Ceres}) {
@@ -176,6 +568,27 @@ std::optional<SolverKind> solverKindFromString(std::string_view name) {
 
 bool PipelineOptions::isValid(std::string* why) const {
   if (!refine.isValid(why)) return false;
+  if (!(outlier_alpha > 0 && outlier_alpha < 1)) {
+    if (why) *why = "outlier_alpha = " + std::to_string(outlier_alpha) + " must be in (0, 1)";
+    return false;
+  }
+  if (!(scale_test_alpha > 0 && scale_test_alpha < 1)) {
+    if (why)
+      *why = "scale_test_alpha = " + std::to_string(scale_test_alpha) + " must be in (0, 1)";
+    return false;
+  }
+  if (!(min_noise_dof >= 1) || !std::isfinite(min_noise_dof)) {
+    if (why) *why = "min_noise_dof = " + std::to_string(min_noise_dof) + " must be >= 1";
+    return false;
+  }
+  if (noise == NoiseMode::Estimated &&
+      (refine.frame != ResidualFrame::Image || refine.loss != RobustLoss::None)) {
+    if (why)
+      *why =
+          "the noise can be estimated only for the image-frame residual without a robust loss "
+          "(drop --frame base / --robust, or use --noise auto or stated)";
+    return false;
+  }
   if (!(outlier_threshold_sigma > 0) || !std::isfinite(outlier_threshold_sigma)) {
     if (why)
       *why =
@@ -254,6 +667,16 @@ CalibrationResult calibrate(const Dataset& dataset, const PipelineOptions& optio
       out.stages = stages;
       out.observability = ob;
     }
+  }
+  if (out.scale_estimated && !(out.scale.minCoeff() > 0)) {
+    // Only the closed form can get here (the refinement keeps the scale positive in log
+    // space): a non-positive spacing is not a calibration.
+    out.summary.converged = false;
+    out.summary.termination = "non-positive scale";
+    out.summary.message = "the " + name + " solver estimated a non-positive scale (" +
+                          solver_detail::formatNumber(out.scale.x()) + ", " +
+                          solver_detail::formatNumber(out.scale.y()) +
+                          "): the data are too poor for the scale; use --solver auto or ceres";
   }
   out.summary.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -32,15 +32,17 @@ struct ImageResidual {
 
   template <class T>
   bool operator()(const T* pose, const T* P, const T* s, T* e) const {
+    using std::exp;
     const Eigen::Map<const Eigen::Quaternion<T>> q(pose);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(pose + 4);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> P_base(P);
     const Eigen::Matrix<T, 3, 1> P_tool =
         tool_T_base.linear().cast<T>() * P_base + tool_T_base.translation().cast<T>();
     const Eigen::Matrix<T, 3, 1> P_image = q.conjugate() * (P_tool - t);
-    e[0] = (P_image.x() - s[0] * T(p.x())) * T(w.x());
+    // s holds the log scales (positive by construction, as the dense engine).
+    e[0] = (P_image.x() - exp(s[0]) * T(p.x())) * T(w.x());
     e[1] = (P_image.y() - T(p.y())) * T(w.y());
-    e[2] = (P_image.z() - s[1] * T(p.z())) * T(w.z());
+    e[2] = (P_image.z() - exp(s[1]) * T(p.z())) * T(w.z());
     return true;
   }
 
@@ -56,10 +58,11 @@ struct BaseResidual {
 
   template <class T>
   bool operator()(const T* pose, const T* P, const T* s, T* e) const {
+    using std::exp;
     const Eigen::Map<const Eigen::Quaternion<T>> q(pose);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(pose + 4);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> P_base(P);
-    const Eigen::Matrix<T, 3, 1> p_mm(s[0] * T(p.x()), T(p.y()), s[1] * T(p.z()));
+    const Eigen::Matrix<T, 3, 1> p_mm(exp(s[0]) * T(p.x()), T(p.y()), exp(s[1]) * T(p.z()));
     const Eigen::Matrix<T, 3, 1> P_pred =
         base_T_tool.linear().cast<T>() * (q * p_mm + t) + base_T_tool.translation().cast<T>();
     for (int k = 0; k < 3; ++k) e[k] = (P_pred[k] - P_base[k]) * T(w);
@@ -78,7 +81,7 @@ using Se3Manifold =
 struct Problem {
   double pose[7];  // qx qy qz qw tx ty tz (Eigen quaternion order)
   double P[3];
-  double s[2];
+  double s[2];  // log(s_x), log(s_z)
   ceres::Problem problem;
 
   Problem(const std::vector<Observation>& observations, const CalibrationResult& start,
@@ -87,7 +90,7 @@ struct Problem {
     Eigen::Map<Eigen::Vector4d>{pose} = q.coeffs();
     Eigen::Map<Eigen::Vector3d>{pose + 4} = start.tool_T_image.translation();
     Eigen::Map<Eigen::Vector3d>{P} = start.P_base;
-    Eigen::Map<Eigen::Vector2d>{s} = start.scale;
+    Eigen::Map<Eigen::Vector2d>{s} = start.scale.array().log().matrix();
 
     ceres::LossFunction* loss = nullptr;  // shared by all blocks; the problem deletes it once
     if (o.loss == RobustLoss::Huber) loss = new ceres::HuberLoss(o.loss_scale);
@@ -145,6 +148,24 @@ void checkInputs(const std::vector<Observation>& observations, const Calibration
       !initial.scale.allFinite()) {
     throw InvalidArgument("refine: the initial X, P or scale is not finite");
   }
+  if (!options.estimate_scale && !(initial.scale.minCoeff() > 0)) {
+    throw InvalidArgument("refine: the fixed scale (" + std::to_string(initial.scale.x()) + ", " +
+                          std::to_string(initial.scale.y()) +
+                          ") must be positive (a pixel spacing or an SOS ratio)");
+  }
+}
+
+/// The start of an estimated scale: positive, since the refinement moves it in log space
+/// (docs/solvers.md). A non-positive start (a closed form on poor data can give one) is
+/// replaced by its magnitude, or 1 when that is ~0.
+CalibrationResult positiveScaleStart(const CalibrationResult& initial) {
+  CalibrationResult start = initial;
+  for (int k = 0; k < 2; ++k) {
+    if (!(start.scale[k] > 0)) {
+      start.scale[k] = std::abs(start.scale[k]) > 1e-9 ? std::abs(start.scale[k]) : 1.0;
+    }
+  }
+  return start;
 }
 
 std::string terminationName(ceres::TerminationType t) {
@@ -220,7 +241,7 @@ EngineRun runCeres(const std::vector<Observation>& observations, const Calibrati
   refine_detail::DenseRun& run = er.run;
   run.tool_T_image = pb.toolTImage();
   run.P_base = Eigen::Map<const Eigen::Vector3d>(pb.P);
-  run.scale = Eigen::Map<const Eigen::Vector2d>(pb.s);
+  run.scale = Eigen::Map<const Eigen::Vector2d>(pb.s).array().exp().matrix();
   run.converged =
       cs.termination_type == ceres::CONVERGENCE || cs.termination_type == ceres::USER_SUCCESS;
   run.iterations = cs.num_successful_steps + cs.num_unsuccessful_steps;
@@ -301,9 +322,9 @@ CalibrationResult refine(const std::vector<Observation>& observations,
   checkInputs(observations, initial, options);
   const auto t0 = std::chrono::steady_clock::now();
   const int k = options.estimate_scale ? 11 : 9;
-  EngineRun er = options.engine == RefineEngine::Dense
-                     ? runDense(observations, initial, options, k)
-                     : runCeres(observations, initial, options, k);
+  const CalibrationResult start = options.estimate_scale ? positiveScaleStart(initial) : initial;
+  EngineRun er = options.engine == RefineEngine::Dense ? runDense(observations, start, options, k)
+                                                       : runCeres(observations, start, options, k);
   const refine_detail::DenseRun& run = er.run;
 
   CalibrationResult out = initial;
@@ -337,6 +358,12 @@ CalibrationResult refine(const std::vector<Observation>& observations,
   if (options.compute_covariance && sum.converged) {
     if (er.covariance) {
       Eigen::MatrixXd C_xi = *er.covariance;
+      if (k == 11) {
+        // Both engines work in log s; d s = s d log s to first order.
+        Eigen::VectorXd d = Eigen::VectorXd::Ones(11);
+        d.tail<2>() = run.scale;
+        C_xi = d.asDiagonal() * C_xi * d.asDiagonal();
+      }
       const int dof = 3 * static_cast<int>(observations.size()) - k;
       const double reduced_chi2 = dof > 0 ? 2.0 * run.final_cost / dof : 1.0;
       double factor = 1.0;

@@ -128,6 +128,8 @@ TEST_CASE("1000 random initial guesses all reach the same optimum through auto",
   aecal::test::addImageNoise(d, NoiseSigmas{}, rng);
   PipelineOptions o;
   o.refine.compute_covariance = false;
+  // The stated noise model: one cost, no re-weighted second solve (docs/solvers.md).
+  o.noise = NoiseMode::Stated;
   const CalibrationResult ref = calibrate(d, o);
   REQUIRE(ref.summary.converged);
   std::uniform_real_distribution<double> angle(0.0, M_PI), offset(0.0, 200.0);
@@ -161,6 +163,9 @@ TEST_CASE("an --init guess feeds the Ceres stage", "[pipeline][init]") {
   aecal::test::addImageNoise(d, NoiseSigmas{}, rng);
   PipelineOptions o;
   o.refine.compute_covariance = false;
+  // Auto with the stated noise model minimises the cost the Ceres solver alone does (with
+  // the estimated one it re-weights, docs/solvers.md "Noise model").
+  o.noise = NoiseMode::Stated;
   const CalibrationResult ref = calibrate(d, o);
   o.solver = SolverKind::Ceres;
   o.init = InitKind::Given;
@@ -194,7 +199,9 @@ TEST_CASE("auto runs RANSAC when outliers are suspected and reports them", "[pip
   const CalibrationResult r = calibrate(d);
   INFO(r.summary.message);
   REQUIRE(r.summary.converged);
-  REQUIRE(r.stages.size() == 3);
+  // closed form, RANSAC, refinement (and a re-weighted refinement when the estimated noise's
+  // proportions differ from the stated ones, docs/solvers.md "Noise model")
+  REQUIRE(r.stages.size() >= 3);
   CHECK(r.stages[1].solver == "ransac");
   // Every injected outlier rejected; at most one inlier lost (chi_3 tail 1e-3 x 35 inliers).
   for (std::size_t i : outliers) {

@@ -5,11 +5,16 @@
 ///
 ///   1. closed form (linear, no guess; MATH.md) — and its observability verdict: data that
 ///      cannot determine X end here with observability.observable = false, no matrix;
-///   2. outlier test: whitened image-frame residuals of the closed form beyond
-///      outlier_threshold_sigma (scaled up when the residuals say the noise is larger than the
-///      stated sigmas) -> RANSAC over minimal sets of 4 (aecal/core/ransac.hpp) on the rest;
-///   3. Ceres refinement (refine.hpp) on the inliers: image-frame, whitened, covariance of X
-///      and P, predicted corner sigmas.
+///   2. outlier test: more large whitened image-frame residuals of the closed form than
+///      chance predicts at this n (outlierEvidence, binomial tail; the sigmas estimated per
+///      axis from the residuals when there are enough) -> RANSAC over minimal sets of 4
+///      (aecal/core/ransac.hpp) on the rest;
+///   3. refinement (refine.hpp) on the inliers: image-frame, whitened, covariance of X
+///      and P, predicted corner sigmas;
+///   4. noise model: with enough observations the per-axis noise is estimated from the
+///      residuals (variance components), the weights re-solved when they were off, and the
+///      covariance taken under the estimate; the scales tested against 1 and estimated when
+///      the data reject 1 (docs/solvers.md "Noise model", "Scale test").
 ///
 /// The other solver kinds run one solver alone, for comparison (the paper's GD) or control.
 
@@ -45,15 +50,30 @@ enum class InitKind {
 
 /// When SolverKind::Auto runs RANSAC.
 enum class OutlierPolicy {
-  WhenSuspected,  ///< if a closed-form residual exceeds the threshold (default)
+  /// when the closed form has more large residuals than chance predicts at this n
+  /// (outlierEvidence(), ransac.hpp; default)
+  WhenSuspected,
   Always,
   Never,
+};
+
+/// Which image noise model the auto solver's weights, outlier threshold and covariance use
+/// (docs/solvers.md "Noise model").
+enum class NoiseMode {
+  /// Estimated from the residuals when there are at least min_noise_dof residual degrees of
+  /// freedom per axis (n - k/3, k = 9 or 11 parameters), else the stated sigmas. Default.
+  Auto,
+  Estimated,  ///< always estimated (a warning in the reason when the dof are few)
+  Stated,     ///< RefineOptions::sigma as given (the covariance scaled up, never down)
 };
 
 /// Names as the CLI spells them: "auto", "closed-form", "gd", "ceres".
 const char* toString(SolverKind kind);
 /// Inverse of toString(SolverKind); nullopt for an unknown name.
 std::optional<SolverKind> solverKindFromString(std::string_view name);
+/// "auto", "estimated", "stated".
+const char* toString(NoiseMode mode);
+std::optional<NoiseMode> noiseModeFromString(std::string_view name);
 
 /// Options of calibrate().
 struct PipelineOptions {
@@ -68,8 +88,20 @@ struct PipelineOptions {
   /// and probe are taken from this struct and the data set.
   RefineOptions refine;
   OutlierPolicy outliers = OutlierPolicy::WhenSuspected;
-  /// Outlier test on the closed form's whitened residual norm [sigmas] (chi_3 at 99.9 %).
+  /// RANSAC's inlier threshold on the whitened residual norm [sigmas] (chi_3 at 99.9 %).
   double outlier_threshold_sigma = kChi3Sigma999;
+  /// Outliers are suspected when the closed form's residuals hold more large values than
+  /// chance predicts at this n with probability below this (outlierEvidence(), ransac.hpp).
+  double outlier_alpha = 1e-3;
+  /// Noise model of the auto solver; RefineOptions::sigma is the prior / the stated model.
+  NoiseMode noise = NoiseMode::Auto;
+  /// Fewest residual degrees of freedom per image axis for NoiseMode::Auto to estimate the
+  /// noise: with 8 the estimated sigma is within about +-25 % (1 / sqrt(2 dof)).
+  double min_noise_dof = 8.0;
+  /// The auto solver tests the lateral and axial scale against 1 when it does not estimate
+  /// them, and estimates them when the test rejects 1 at this level (docs/solvers.md).
+  bool test_scale = true;
+  double scale_test_alpha = 1e-3;
   /// RANSAC stage; its sigma, threshold and estimate_scale are set from this struct.
   RansacOptions ransac;
   GdOptions gd;  ///< GradientDescent stage

@@ -119,6 +119,24 @@ struct RefineOptions {
 CalibrationResult refine(const std::vector<Observation>& observations,
                          const CalibrationResult& initial, const RefineOptions& options = {});
 
+/// What the image-frame residuals at a solution say about the noise, per axis (lateral,
+/// elevational, axial): the variance components of docs/solvers.md "Noise model". All in the
+/// 11-dimensional tangent of the refinement, (rho, omega, P, log s_x, log s_z), whitened by
+/// the `options.sigma` the solution was computed with, the scale columns always filled.
+struct NoiseComponents {
+  std::size_t n = 0;
+  /// M_k = sum_i J_ik^T J_ik, J_ik the whitened Jacobian row of axis k of observation i; the
+  /// information is H = M_0 + M_1 + M_2.
+  Eigen::Matrix<double, 11, 11> M[3];
+  Eigen::Matrix<double, 11, 1> g = Eigen::Matrix<double, 11, 1>::Zero();  ///< J^T e
+  Eigen::Vector3d sum_sq = Eigen::Vector3d::Zero();  ///< sum_i e_ik^2, whitened
+};
+
+/// The components at `at` (image frame; the loss is ignored). Throws InvalidArgument for the
+/// base frame or invalid options.
+NoiseComponents noiseComponents(const std::vector<Observation>& observations,
+                                const CalibrationResult& at, const RefineOptions& options);
+
 /// The cost refine() minimises, 1/2 sum_i rho(|e_i|^2), evaluated at `result` without solving.
 double refineCost(const std::vector<Observation>& observations, const CalibrationResult& result,
                   const RefineOptions& options = {});

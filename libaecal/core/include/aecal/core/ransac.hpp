@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <random>
 #include <string>
@@ -114,6 +115,135 @@ inline std::vector<Observation> subset(const std::vector<Observation>& obs,
 }
 
 }  // namespace ransac_detail
+
+/// P(|e| > t) for the whitened residual norm of an inlier (chi distribution, 3 dof):
+/// erfc(t / sqrt 2) + sqrt(2 / pi) t exp(-t^2 / 2).
+inline double chi3Survival(double t) {
+  if (!(t > 0)) return 1.0;
+  return std::erfc(t / std::sqrt(2.0)) + std::sqrt(2.0 / M_PI) * t * std::exp(-0.5 * t * t);
+}
+
+namespace ransac_detail {
+/// Continued fraction of the regularized incomplete beta function (modified Lentz; Press et
+/// al., Numerical Recipes 3rd ed., 6.4).
+inline double betaContinuedFraction(double a, double b, double x) {
+  constexpr double kTiny = 1e-300, kEps = 1e-15;
+  const double qab = a + b, qap = a + 1.0, qam = a - 1.0;
+  double c = 1.0, d = 1.0 - qab * x / qap;
+  if (std::abs(d) < kTiny) d = kTiny;
+  d = 1.0 / d;
+  double h = d;
+  for (int m = 1; m <= 10000; ++m) {
+    const double dm = m, m2 = 2.0 * dm;
+    double aa = dm * (b - dm) * x / ((qam + m2) * (a + m2));
+    d = 1.0 + aa * d;
+    if (std::abs(d) < kTiny) d = kTiny;
+    c = 1.0 + aa / c;
+    if (std::abs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    h *= d * c;
+    aa = -(a + dm) * (qab + dm) * x / ((a + m2) * (qap + m2));
+    d = 1.0 + aa * d;
+    if (std::abs(d) < kTiny) d = kTiny;
+    c = 1.0 + aa / c;
+    if (std::abs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    const double del = d * c;
+    h *= del;
+    if (std::abs(del - 1.0) < kEps) break;
+  }
+  return h;
+}
+
+/// Regularized incomplete beta I_x(a, b).
+inline double incompleteBeta(double a, double b, double x) {
+  if (x <= 0.0) return 0.0;
+  if (x >= 1.0) return 1.0;
+  const double lbt = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
+                     b * std::log1p(-x);
+  if (x < (a + 1.0) / (a + b + 2.0)) return std::exp(lbt) * betaContinuedFraction(a, b, x) / a;
+  return 1.0 - std::exp(lbt) * betaContinuedFraction(b, a, 1.0 - x) / b;
+}
+}  // namespace ransac_detail
+
+/// P(|e| > t) for the norm of a 3-vector whitened by sigmas estimated with `dof` degrees of
+/// freedom: |e|^2 / 3 ~ F(3, dof), so P = I_{dof / (dof + t^2)}(dof / 2, 3 / 2). Heavier
+/// tailed than chi3Survival (its limit for dof -> infinity, used above 2000 dof): a sigma
+/// estimated from 11 dof is ~20 % off, which makes 3.5 true sigmas look like 4.4.
+inline double whitenedNormSurvival(double t, double dof) {
+  if (!(t > 0)) return 1.0;
+  if (!(dof > 0) || dof > 2000.0) return chi3Survival(t);
+  return ransac_detail::incompleteBeta(0.5 * dof, 1.5, dof / (dof + t * t));
+}
+
+/// P(M >= j) for M ~ Binomial(n, p). Returns 1 when j <= n p (the tail is then >= ~1/2 and the
+/// exact value is not needed by its caller); else sums the pmf from j up, in logs.
+inline double binomialUpperTail(std::size_t n, std::size_t j, double p) {
+  if (j == 0) return 1.0;
+  if (j > n) return 0.0;
+  if (!(p > 0)) return 0.0;
+  if (!(p < 1)) return 1.0;
+  const double dn = static_cast<double>(n);
+  if (static_cast<double>(j) <= dn * p) return 1.0;
+  double k = static_cast<double>(j);
+  double log_term = std::lgamma(dn + 1) - std::lgamma(k + 1) - std::lgamma(dn - k + 1) +
+                    k * std::log(p) + (dn - k) * std::log1p(-p);
+  double term = std::exp(log_term), sum = 0.0;
+  const double odds = p / (1.0 - p);
+  for (std::size_t m = j; m <= n && term > 0; ++m) {
+    sum += term;
+    if (term < 1e-16 * sum) break;
+    const double dm = static_cast<double>(m);
+    term *= (dn - dm) / (dm + 1.0) * odds;
+  }
+  return std::min(1.0, sum);
+}
+
+/// The outlier trigger of the default pipeline (docs/solvers.md "Outliers"): are there more
+/// large residuals than chance predicts at this n? For each j = 1..J (J = min(n, 64 +
+/// 2 ceil(n / 1000))) with e_(j), the j-th largest whitened residual norm, at or above
+/// kOutlierScanFloor sigma, the probability that j or more of n inliers reach e_(j) is the
+/// binomial tail P(M >= j), M ~ Bin(n, Q(e_(j))), Q = chi3Survival (whitenedNormSurvival when
+/// the sigmas were estimated from the same data). The smallest of these
+/// tails is the evidence; outliers are suspected when it is below `alpha`. Unlike "some
+/// residual exceeds 4.03 sigma" (true, by design, for 0.1 % of inliers and so for ~100 of
+/// 10^5 clean observations), this asks the question at every n: with alpha = 1e-3 a single
+/// residual must reach 4.7 sigma at n = 14 and 6.3 sigma at 10^5 (two: 3.7 and 5.7 sigma
+/// each; ten at 10^5: 4.9 sigma). The floor keeps the scan on the tail: the bulk of the
+/// residuals says how large the noise is, not whether there are outliers.
+struct OutlierEvidence {
+  bool suspected = false;
+  double p_value = 1.0;   ///< the smallest tail
+  std::size_t count = 0;  ///< the j that gave it: that many residuals at or above `at_sigma`
+  double at_sigma = 0;    ///< e_(j)
+};
+
+/// Residuals below this many sigmas are not scanned (chi-3 tail 2.9 %).
+inline constexpr double kOutlierScanFloor = 3.0;
+
+/// `sigma_dof`: degrees of freedom of the sigmas the norms were whitened with (0 = known
+/// sigmas: chi-3 tail; else whitenedNormSurvival).
+inline OutlierEvidence outlierEvidence(std::vector<double> whitened_norms, double alpha,
+                                       double sigma_dof = 0.0) {
+  OutlierEvidence ev;
+  const std::size_t n = whitened_norms.size();
+  if (n == 0) return ev;
+  const std::size_t J = std::min(n, std::size_t{64} + 2 * ((n + 999) / 1000));
+  std::partial_sort(whitened_norms.begin(), whitened_norms.begin() + static_cast<std::ptrdiff_t>(J),
+                    whitened_norms.end(), std::greater<double>());
+  for (std::size_t j = 1; j <= J; ++j) {
+    const double e = whitened_norms[j - 1];
+    if (!(e >= kOutlierScanFloor)) break;
+    const double tail = binomialUpperTail(n, j, whitenedNormSurvival(e, sigma_dof));
+    if (tail < ev.p_value) {
+      ev.p_value = tail;
+      ev.count = j;
+      ev.at_sigma = e;
+    }
+  }
+  ev.suspected = ev.p_value < alpha;
+  return ev;
+}
 
 /// RANSAC over minimal sets of 4 observations (see the file comment). Needs at least
 /// `min_inliers` observations; with fewer, or when no sample reaches a consensus, `found` is

@@ -41,6 +41,41 @@ struct Observability {
   std::string message;
 };
 
+/// Which image noise model the weights, the outlier threshold and the covariance rest on
+/// (docs/solvers.md "Noise model").
+struct NoiseModelReport {
+  /// "estimated": per-axis variance components of the residuals (enough observations);
+  /// "stated": the given sigmas (--sigma or the default), the covariance scaled up by the
+  /// reduced chi-square when the residuals are larger.
+  std::string model = "stated";
+  std::string reason;  ///< why this model, one sentence with the numbers
+  Eigen::Vector3d stated_mm = Eigen::Vector3d::Zero();  ///< (lateral, elevational, axial) given
+  /// The sigmas the covariance assumes (lateral, elevational, axial) [mm]: the estimate, or the
+  /// stated ones times the covariance's factor.
+  Eigen::Vector3d used_mm = Eigen::Vector3d::Zero();
+  /// The weights' sigmas of the final fit [mm] (the stated ones, or the estimate when the fit
+  /// was re-run with it): what a resampling of the same fit should use.
+  Eigen::Vector3d weights_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d dof = Eigen::Vector3d::Zero();  ///< residual degrees of freedom per axis
+  bool resolved = false;  ///< the refinement was re-run with the estimated weights
+};
+
+/// Whether the data say the lateral / axial scale of p differs from 1 (a wrong speed of sound,
+/// a wrong aperture), tested by the default solve when it does not estimate the scale
+/// (docs/solvers.md "Scale test").
+struct ScaleTestReport {
+  bool tested = false;
+  /// One-step (score) estimate of the scales (lateral, axial) and their 1-sigma.
+  Eigen::Vector2d scale = Eigen::Vector2d::Ones();
+  Eigen::Vector2d sigma = Eigen::Vector2d::Zero();
+  Eigen::Vector2d z = Eigen::Vector2d::Zero();  ///< (scale - 1) / sigma per axis
+  double statistic = 0;  ///< score statistic, chi-square with 2 dof under scale = 1
+  double p_value = 1;
+  bool significant = false;  ///< p_value below the test's level: the scale was then estimated
+  double implied_sos_m_per_s = 0;  ///< SOS used x axial scale, when significant
+  std::string message;             ///< the verdict, with what to do
+};
+
 /// A calibration.
 struct CalibrationResult {
   /// X: the image frame expressed in the tooltip frame; p in mm (after scaling) maps to tool.
@@ -64,6 +99,10 @@ struct CalibrationResult {
   std::vector<double> residuals_mm;   ///< |B_i X p_i - P| per observation, input order [mm]
   std::vector<std::size_t> rejected;  ///< 0-based indices of observations rejected as outliers
   std::string input_sha256;           ///< checksum(s) of the input data file(s), if known
+  /// The noise model of the weights and covariance (set by calibrate()'s default solver).
+  std::optional<NoiseModelReport> noise_model;
+  /// The test of the scales against 1 (set by calibrate() when it did not estimate them).
+  std::optional<ScaleTestReport> scale_test;
 };
 
 }  // namespace aecal

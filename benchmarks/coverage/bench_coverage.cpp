@@ -1,0 +1,250 @@
+// Coverage of the predicted uncertainty: for each condition, over --sets simulated data sets,
+// the ratio of the RMS true corner error |X c_k - X_true c_k| (over sets and the 4 corners) to
+// the mean predicted corner sigma (corner_sigma_mm, the norm of the per-axis sigma, so the
+// ratio is 1 when the prediction is calibrated). Target (issue 13): every ratio in
+// [0.8, 1.25]. Also the bootstrap's corner spread against the prediction on a subset.
+//
+//   bench_coverage [--sets N] [--bootstrap-sets M] [--bootstrap N] [--only SUBSTRING]
+//
+// Conditions: `aecal collect --sim` (quick / full protocol, fast / paper strategy), `aecal
+// simulate` (quick / full) with the default solve, with `solve --scale`, and with the 1540
+// m/s SOS error (--assumed-sos 1540); the synthetic generator with isotropic 0.1 mm image
+// noise, and with 1 in 8 observations moved by 3-6 mm (outliers). docs/benchmarks.md.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "aecal/ceres/bootstrap.hpp"
+#include "aecal/ceres/pipeline.hpp"
+#include "aecal/collect/engine.hpp"
+#include "aecal/collect/journal.hpp"
+#include "aecal/core/localisation.hpp"
+#include "aecal/core/protocol.hpp"
+#include "aecal/sim/simulate.hpp"
+#include "aecal/sim/world.hpp"
+#include "aecal_test/sim_collect.hpp"
+#include "aecal_test/synthetic.hpp"
+
+namespace fs = std::filesystem;
+using namespace aecal;
+
+namespace {
+
+/// One data set of a condition and the options to solve it with.
+struct Case {
+  Dataset data;
+  PipelineOptions options;
+};
+
+using Maker = std::function<std::optional<Case>(std::uint64_t seed)>;
+
+std::optional<Case> collected(const Protocol& protocol, const std::string& strategy,
+                              std::uint64_t seed, const fs::path& dir) {
+  sim::SimConfig cfg;
+  cfg.seed = seed;
+  sim::World world(cfg);
+  const collect::CollectOptions opt = test::optionsFor(world, strategy);
+  const fs::path journal = dir / fmt::format("cov-{}-{}-{}.jsonl", protocol.name, strategy, seed);
+  fs::remove(journal);
+  std::optional<Case> out;
+  {
+    collect::JournalWriter w =
+        collect::JournalWriter::create(journal, protocol, world.teach(), opt.probe, strategy, {});
+    collect::Collector c(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt,
+                         w);
+    const collect::CollectReport rep = c.run(nullptr, nullptr);
+    if (rep.status == collect::Status::Completed) {
+      Case k;
+      k.data.observations = c.observations();
+      k.data.probe = opt.probe;
+      k.data.truth = world.groundTruth();
+      out = std::move(k);
+    }
+  }
+  fs::remove(journal);
+  return out;
+}
+
+std::optional<Case> simulated(const Protocol& protocol, std::uint64_t seed,
+                              std::optional<double> assumed_sos, bool scale) {
+  sim::SimConfig cfg;
+  cfg.seed = seed;
+  // As `aecal simulate` does: the water's SOS unless --assumed-sos.
+  cfg.probe.sos_m_per_s =
+      assumed_sos ? *assumed_sos : waterSpeedOfSoundMPerS(cfg.water.temperature_c);
+  sim::World world(cfg);
+  Case k;
+  k.data = sim::simulateDataset(world, protocol);
+  k.options.estimate_scale = scale;
+  return k;
+}
+
+std::optional<Case> synthetic(std::uint64_t seed, int count, const NoiseSigmas& noise,
+                              std::size_t outlier_every) {
+  test::SyntheticOptions so;
+  so.count = count;
+  so.seed = seed;
+  so.sigma_lateral_mm = noise.lateral_mm;
+  so.sigma_elevational_mm = noise.elevational_mm;
+  so.sigma_axial_mm = noise.axial_mm;
+  Case k;
+  k.data = test::makeSynthetic(so);
+  if (outlier_every > 0) {
+    std::mt19937_64 rng(seed * 7919 + 1);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (std::size_t i = 0; i < k.data.observations.size(); i += outlier_every) {
+      const double a = 2.0 * M_PI * u(rng), len = 3.0 + 3.0 * u(rng);
+      k.data.observations[i].p_image += len * Eigen::Vector3d(std::cos(a), 0.0, std::sin(a));
+    }
+  }
+  return k;
+}
+
+struct Row {
+  std::string name;
+  int sets = 0, failed = 0, solved = 0;
+  double sum_sq_err = 0, sum_sigma = 0;  // over sets x 4 corners
+  double sum_err = 0;
+  int scale_flagged = 0, estimated_noise = 0, ransac_runs = 0, rejected = 0;
+  double ratio() const { return std::sqrt(sum_sq_err / (4.0 * solved)) / (sum_sigma / (4.0 * solved)); }
+};
+
+Row runCondition(const std::string& name, const Maker& make, int sets) {
+  Row row;
+  row.name = name;
+  for (int s = 1; s <= sets; ++s) {
+    ++row.sets;
+    const std::optional<Case> c = make(static_cast<std::uint64_t>(s));
+    if (!c || !c->data.truth) {
+      ++row.failed;
+      continue;
+    }
+    const CalibrationResult r = calibrate(c->data, c->options);
+    if (!r.summary.converged || !r.corner_sigma_mm) {
+      ++row.failed;
+      continue;
+    }
+    ++row.solved;
+    const auto corners = c->data.probe.corners();
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d& ck = corners[static_cast<std::size_t>(k)];
+      const double e = (r.tool_T_image * ck - c->data.truth->tool_T_image * ck).norm();
+      row.sum_sq_err += e * e;
+      row.sum_err += e;
+      row.sum_sigma += (*r.corner_sigma_mm)[k];
+    }
+    if (r.scale_test && r.scale_test->significant) ++row.scale_flagged;
+    if (r.noise_model && r.noise_model->model == "estimated") ++row.estimated_noise;
+    for (const SolverSummary& st : r.stages) row.ransac_runs += st.solver == "ransac" ? 1 : 0;
+    row.rejected += static_cast<int>(r.rejected.size());
+  }
+  return row;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int sets = 200, boot_sets = 40, boot = 200;
+  std::string only;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--sets") sets = std::atoi(argv[i + 1]);
+    if (a == "--bootstrap-sets") boot_sets = std::atoi(argv[i + 1]);
+    if (a == "--bootstrap") boot = std::atoi(argv[i + 1]);
+    if (a == "--only") only = argv[i + 1];
+  }
+  const fs::path dir = fs::temp_directory_path();
+  const std::clock_t cpu0 = std::clock();
+  const Protocol quick = quickProtocol(), full = fullProtocol();
+  const NoiseSigmas iso{0.1, 0.1, 0.1};
+  const NoiseSigmas model{0.1, 0.3, 0.05};
+  std::vector<std::pair<std::string, Maker>> conditions = {
+      {"collect --sim, quick, fast",
+       [&](std::uint64_t s) { return collected(quick, "fast", s, dir); }},
+      {"collect --sim, full, fast",
+       [&](std::uint64_t s) { return collected(full, "fast", s, dir); }},
+      {"collect --sim, quick, --strategy paper",
+       [&](std::uint64_t s) { return collected(quick, "paper", s, dir); }},
+      {"collect --sim, full, --strategy paper",
+       [&](std::uint64_t s) { return collected(full, "paper", s, dir); }},
+      {"simulate --protocol full + solve --scale",
+       [&](std::uint64_t s) { return simulated(full, s, std::nullopt, true); }},
+      {"simulate --protocol full + default solve",
+       [&](std::uint64_t s) { return simulated(full, s, std::nullopt, false); }},
+      {"simulate --protocol quick + default solve",
+       [&](std::uint64_t s) { return simulated(quick, s, std::nullopt, false); }},
+      {"simulate --protocol full --assumed-sos 1540 + default solve",
+       [&](std::uint64_t s) { return simulated(full, s, 1540.0, false); }},
+      {"synthetic 14, isotropic 0.1 mm noise",
+       [&](std::uint64_t s) { return synthetic(s, 14, iso, 0); }},
+      {"synthetic 50, isotropic 0.1 mm noise",
+       [&](std::uint64_t s) { return synthetic(s, 50, iso, 0); }},
+      {"synthetic 50, noise (0.1, 0.3, 0.05), 1 in 8 outliers of 3-6 mm",
+       [&](std::uint64_t s) { return synthetic(s, 50, model, 8); }},
+  };
+  fmt::print("Coverage of the predicted corner sigma, {} data sets per condition (seeds 1-{}).\n\n",
+             sets, sets);
+  fmt::print(
+      "| data and solve | solved | RMS true corner error [mm] | mean predicted sigma [mm] | "
+      "ratio | noise estimated | scale flagged | RANSAC runs | rejected |\n"
+      "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n");
+  for (const auto& [name, make] : conditions) {
+    if (!only.empty() && name.find(only) == std::string::npos) continue;
+    const Row r = runCondition(name, make, sets);
+    if (r.solved == 0) {
+      fmt::print("| {} | 0/{} | | | | | | | |\n", name, r.sets);
+      continue;
+    }
+    fmt::print("| {} | {}/{} | {:.3f} | {:.3f} | **{:.2f}** | {} | {} | {} | {} |\n", name,
+               r.solved, r.sets, std::sqrt(r.sum_sq_err / (4.0 * r.solved)),
+               r.sum_sigma / (4.0 * r.solved), r.ratio(), r.estimated_noise, r.scale_flagged,
+               r.ransac_runs, r.rejected);
+    std::fflush(stdout);
+  }
+
+  // Bootstrap spread against the prediction (the same data sets' mean).
+  if (boot_sets > 0 && (only.empty() || std::string("bootstrap").find(only) != std::string::npos)) {
+    fmt::print("\nBootstrap ({} resamples) corner spread vs predicted corner sigma, {} data sets:\n\n"
+               "| data | mean bootstrap sigma [mm] | mean predicted sigma [mm] | ratio |\n"
+               "| --- | ---: | ---: | ---: |\n",
+               boot, boot_sets);
+    const std::vector<std::pair<std::string, Maker>> bconds = {conditions[1], conditions[5],
+                                                               conditions[9]};
+    for (const auto& [name, make] : bconds) {
+      double sb = 0, sp = 0;
+      int used = 0;
+      for (int s = 1; s <= boot_sets; ++s) {
+        const std::optional<Case> c = make(static_cast<std::uint64_t>(s));
+        if (!c) continue;
+        const CalibrationResult r = calibrate(c->data, c->options);
+        if (!r.summary.converged || !r.corner_sigma_mm) continue;
+        RefineOptions ro = c->options.refine;
+        ro.estimate_scale = r.scale_estimated;
+        ro.probe = c->data.probe;
+        if (r.noise_model) {
+          const Eigen::Vector3d& w = r.noise_model->weights_mm;
+          ro.sigma = {w[0], w[1], w[2]};
+        }
+        const CornerSpread b = bootstrapRefine(c->data.observations, r, ro, boot,
+                                               static_cast<std::uint64_t>(s));
+        sb += b.corner_sigma_mm.mean();
+        sp += r.corner_sigma_mm->mean();
+        ++used;
+      }
+      if (used > 0)
+        fmt::print("| {} | {:.3f} | {:.3f} | {:.2f} |\n", name, sb / used, sp / used, sb / sp);
+    }
+  }
+  fmt::print("\nCPU time {:.1f} s\n",
+             static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC);
+  return 0;
+}
