@@ -115,6 +115,13 @@ struct Row {
   double sum_sq_err = 0, sum_sigma = 0;  // over sets x 4 corners
   double sum_err = 0;
   int scale_flagged = 0, estimated_noise = 0, ransac_runs = 0, rejected = 0;
+  /// Error of X in its own image frame, X_true^-1 X: translation [mm] and rotation vector
+  /// [mrad], summed and squared-summed over sets (a mean far from 0 is an error shared by
+  /// every collection: a bias no covariance from the residuals can see).
+  Eigen::Vector3d sum_t = Eigen::Vector3d::Zero(), sum_tt = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_w = Eigen::Vector3d::Zero(), sum_ww = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_sig_t = Eigen::Vector3d::Zero(), sum_sig_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sum_noise = Eigen::Vector3d::Zero();
   double ratio() const { return std::sqrt(sum_sq_err / (4.0 * solved)) / (sum_sigma / (4.0 * solved)); }
 };
 
@@ -141,6 +148,18 @@ Row runCondition(const std::string& name, const Maker& make, int sets) {
       row.sum_sq_err += e * e;
       row.sum_err += e;
       row.sum_sigma += (*r.corner_sigma_mm)[k];
+    }
+    {
+      const Eigen::Isometry3d D = c->data.truth->tool_T_image.inverse() * r.tool_T_image;
+      const Eigen::AngleAxisd aa(D.linear());
+      const Eigen::Vector3d t = D.translation(), w = 1e3 * aa.angle() * aa.axis();
+      row.sum_t += t;
+      row.sum_tt += t.cwiseProduct(t);
+      row.sum_w += w;
+      row.sum_ww += w.cwiseProduct(w);
+      row.sum_sig_t += r.covariance_X->diagonal().head<3>().cwiseSqrt();
+      row.sum_sig_w += 1e3 * r.covariance_X->diagonal().tail<3>().cwiseSqrt();
+      if (r.noise_model) row.sum_noise += r.noise_model->used_mm;
     }
     if (r.scale_test && r.scale_test->significant) ++row.scale_flagged;
     if (r.noise_model && r.noise_model->model == "estimated") ++row.estimated_noise;
@@ -208,6 +227,18 @@ int main(int argc, char** argv) {
                r.solved, r.sets, std::sqrt(r.sum_sq_err / (4.0 * r.solved)),
                r.sum_sigma / (4.0 * r.solved), r.ratio(), r.estimated_noise, r.scale_flagged,
                r.ransac_runs, r.rejected);
+    if (std::getenv("AECAL_COVERAGE_VERBOSE")) {
+      const double n = r.solved;
+      auto v = [](const Eigen::Vector3d& x) {
+        return fmt::format("({:.3f}, {:.3f}, {:.3f})", x[0], x[1], x[2]);
+      };
+      const Eigen::Vector3d mt = r.sum_t / n, mw = r.sum_w / n;
+      fmt::print(stderr,
+                 "{}:\n  translation error in the image frame: mean {} rms {} predicted {} mm\n"
+                 "  rotation error: mean {} rms {} predicted {} mrad\n  noise used {} mm\n",
+                 name, v(mt), v((r.sum_tt / n).cwiseSqrt()), v(r.sum_sig_t / n), v(mw),
+                 v((r.sum_ww / n).cwiseSqrt()), v(r.sum_sig_w / n), v(r.sum_noise / n));
+    }
     std::fflush(stdout);
   }
 
