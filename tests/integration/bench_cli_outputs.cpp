@@ -462,3 +462,41 @@ TEST_CASE(
     if (nlohmann::json::parse(l).at("type") == "skip") ++skips;
   CHECK(skips == 1);
 }
+
+TEST_CASE("default aecal simulate + aecal solve land within 0.2 mm of the truth, and a wrong SOS is caught",
+          "[cli][verdict]") {
+  // Issue 13's judged case: `aecal simulate` localises with the water's SOS unless told
+  // otherwise, and the default solve is within 0.2 mm of the truth at the corners (seed 1:
+  // 0.08 mm, predicted sigma 0.09 mm). With --assumed-sos 1540 (3.9 % too fast for 20 C water)
+  // the solve's scale test says so, names the SOS and estimates the scale; the corners are
+  // then within 3 predicted sigmas (the corner sigma predicts the RMS of the error's norm).
+  Scratch dir;
+  const fs::path csv = dir.path / "d.csv", sos = dir.path / "sos.csv";
+  const Run sim = aecal({"simulate", "--protocol", "full", "--seed", "1", "-o", csv.string()});
+  INFO(sim.out << sim.err);
+  REQUIRE(sim.status == 0);
+  CHECK(contains(sim.out, "true 1482.38 m/s (water 20.0 C), assumed 1482.38 m/s"));
+  const Run r = aecal({"solve", csv.string(), "--json"});
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (double e : j.at("truth_errors").at("corner_mm")) CHECK(e < 0.2);
+  CHECK(j.at("noise_model").at("model") == "estimated");
+  CHECK(j.at("scale_test").at("significant") == false);
+  CHECK(contains(r.err, "noise model: estimated from the residuals"));
+
+  const Run sim2 = aecal({"simulate", "--protocol", "full", "--seed", "1", "--assumed-sos", "1540",
+                          "-o", sos.string()});
+  REQUIRE(sim2.status == 0);
+  CHECK(contains(sim2.out, "assumed 1540.00 m/s"));
+  const Run s = aecal({"solve", sos.string(), "--json"});
+  INFO(s.err);
+  REQUIRE(s.status == 0);
+  const nlohmann::json k = nlohmann::json::parse(s.out);
+  CHECK(k.at("scale_test").at("significant") == true);
+  CHECK(k.at("scale_estimated") == true);
+  CHECK(contains(s.err, "the speed of sound used, 1540 m/s, looks wrong"));
+  const std::vector<double> sigma = k.at("corner_sigma_mm");
+  const std::vector<double> err = k.at("truth_errors").at("corner_mm");
+  for (std::size_t c = 0; c < 4; ++c) CHECK(err[c] < 3.0 * sigma[c]);
+}
