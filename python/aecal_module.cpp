@@ -193,7 +193,7 @@ std::string nameOf(const py::handle& obj, const char* kind, std::size_t i) {
 PyResult solve(const py::object& data, const std::string& solver, bool scale,
                const std::string& robust, double robust_scale, const std::string& frame,
                const py::object& init, const py::object& sigma, const std::string& outliers,
-               int bootstrap, bool leave_one_out, std::uint64_t seed, double max_corner_sigma,
+               const std::string& noise, int bootstrap, bool leave_one_out, std::uint64_t seed, double max_corner_sigma,
                double max_rotation_sigma, double max_scale_ratio) {
   aecal::SolveOptions o;
   o.gate.max_corner_sigma_mm = max_corner_sigma;
@@ -205,6 +205,7 @@ PyResult solve(const py::object& data, const std::string& solver, bool scale,
   o.robust_scale = robust_scale;
   o.frame = frame;
   o.outliers = outliers;
+  o.noise = noise;
   o.bootstrap = bootstrap;
   o.leave_one_out = leave_one_out;
   o.seed = seed;
@@ -504,7 +505,7 @@ PYBIND11_MODULE(aecal, m) {
   m.def("solve", &solve, py::arg("data"), py::kw_only(), py::arg("solver") = "auto",
         py::arg("scale") = false, py::arg("robust") = "none", py::arg("robust_scale") = 3.0,
         py::arg("frame") = "image", py::arg("init") = "closed-form", py::arg("sigma") = py::none(),
-        py::arg("outliers") = "auto", py::arg("bootstrap") = 0, py::arg("leave_one_out") = false,
+        py::arg("outliers") = "auto", py::arg("noise") = "auto", py::arg("bootstrap") = 0, py::arg("leave_one_out") = false,
         py::arg("seed") = 1, py::arg("max_corner_sigma") = aecal::GateCriteria{}.max_corner_sigma_mm,
         py::arg("max_rotation_sigma") = aecal::GateCriteria{}.max_rotation_sigma_deg,
         py::arg("max_scale_ratio") = aecal::GateCriteria{}.max_scale_ratio,

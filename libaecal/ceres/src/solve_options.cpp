@@ -57,6 +57,7 @@ PipelineOptions toPipelineOptions(const SolveOptions& a) {
   requireOneOf("--frame", a.frame, {"image", "base"});
   requireOneOf("--outliers", a.outliers, {"auto", "ransac", "keep"});
   requireOneOf("--init", a.init, {"identity", "closed-form", "given"});
+  requireOneOf("--noise", a.noise, {"auto", "estimated", "stated"});
   if (!(a.robust_scale > 0)) {
     throw InvalidArgument("--robust-scale " + std::to_string(a.robust_scale) +
                           ": must be a positive number of sigmas (default 3)");
@@ -80,6 +81,7 @@ PipelineOptions toPipelineOptions(const SolveOptions& a) {
   if (a.outliers == "ransac") o.outliers = OutlierPolicy::Always;
   if (a.outliers == "keep") o.outliers = OutlierPolicy::Never;
   o.ransac.seed = a.seed;
+  o.noise = *noiseModeFromString(a.noise);
   o.gate = a.gate;
   if (a.init == "identity") {
     o.init = InitKind::Identity;
@@ -100,6 +102,10 @@ SolveOutcome solveDataset(const Dataset& d, const SolveOptions& a) {
   if (r.observability.observable && r.summary.converged && (a.bootstrap > 0 || a.leave_one_out)) {
     RefineOptions ro = o.refine;
     ro.estimate_scale = r.scale_estimated;
+    if (r.noise_model) {  // the weights of the final fit (docs/solvers.md "Noise model")
+      const Eigen::Vector3d& w = r.noise_model->weights_mm;
+      if (w.minCoeff() > 0) ro.sigma = {w[0], w[1], w[2]};
+    }
     ro.probe = d.probe;
     if (a.bootstrap > 0) out.bootstrap = bootstrapRefine(d.observations, r, ro, a.bootstrap, a.seed);
     if (a.leave_one_out) out.leave_one_out = leaveOneOutRefine(d.observations, r, ro);

@@ -27,6 +27,7 @@ struct SolveOptions {
   double robust_scale = 3.0;        ///< --robust-scale [sigmas]
   std::string frame = "image";      ///< image | base
   std::string outliers = "auto";    ///< auto | ransac | keep
+  std::string noise = "auto";       ///< auto | estimated | stated (docs/solvers.md "Noise model")
   std::optional<NoiseSigmas> sigma; ///< --sigma; unset: the library default
   /// --init: "identity", "closed-form", or "given" with init_tool_T_image (the CLI reads a
   /// result file's X into it).
