@@ -161,24 +161,6 @@ void run(const SolveArgs& a) {
   extra["provenance"] = {{"command", "aecal solve"}, {"data", a.data},     {"solver", opt.solver},
                          {"init", a.init},           {"robust", opt.robust}, {"frame", opt.frame},
                          {"noise", opt.noise}};
-  auto vec = [](const auto& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  if (r.noise_model) {  // docs/formats.md "noise_model"
-    const aecal::NoiseModelReport& n = *r.noise_model;
-    extra["noise_model"] = {{"model", n.model},
-                            {"reason", n.reason},
-                            {"stated_sigma_mm", vec(n.stated_mm)},
-                            {"sigma_mm", vec(n.used_mm)},
-                            {"dof_per_axis", vec(n.dof)},
-                            {"resolved", n.resolved}};
-  }
-  if (r.scale_test && r.scale_test->tested) {  // docs/formats.md "scale_test"
-    const aecal::ScaleTestReport& t = *r.scale_test;
-    extra["scale_test"] = {{"scale", vec(t.scale)},         {"sigma", vec(t.sigma)},
-                           {"z", vec(t.z)},                 {"statistic", t.statistic},
-                           {"p_value", t.p_value},          {"significant", t.significant},
-                           {"implied_sos_m_per_s", t.implied_sos_m_per_s},
-                           {"message", t.message}};
-  }
   if (outcome.bootstrap) {
     const aecal::CornerSpread& b = *outcome.bootstrap;
     fmt::print(g_human, "bootstrap corner sigma ({} resamples, {} failed) [mm]: {}\n", b.solves,

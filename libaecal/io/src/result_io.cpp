@@ -155,6 +155,29 @@ ojson resultToOrderedJson(const CalibrationResult& r) {
       {"input_sha256", r.input_sha256},
       {"warnings", r.warnings},
       {"gate", gateToJson(r)}};
+  // What the default solve decided about the noise and the scales (docs/formats.md): written
+  // for people and scripts, not read back (readResult ignores them, as it does extras).
+  const auto vec = [](const auto& v) { return numbers(v.data(), static_cast<std::size_t>(v.size())); };
+  if (r.noise_model) {
+    const NoiseModelReport& n = *r.noise_model;
+    j["noise_model"] = {{"model", n.model},
+                        {"reason", n.reason},
+                        {"stated_sigma_mm", vec(n.stated_mm)},
+                        {"sigma_mm", vec(n.used_mm)},
+                        {"dof_per_axis", vec(n.dof)},
+                        {"resolved", n.resolved}};
+  }
+  if (r.scale_test && r.scale_test->tested) {
+    const ScaleTestReport& t = *r.scale_test;
+    j["scale_test"] = {{"scale", vec(t.scale)},
+                       {"sigma", vec(t.sigma)},
+                       {"z", vec(t.z)},
+                       {"statistic", detail::numberToJson(t.statistic)},
+                       {"p_value", detail::numberToJson(t.p_value)},
+                       {"significant", t.significant},
+                       {"implied_sos_m_per_s", detail::numberToJson(t.implied_sos_m_per_s)},
+                       {"message", t.message}};
+  }
   return j;
 }
 
