@@ -47,14 +47,16 @@ function(aecal_test)
     EXTRA_ARGS --warn NoTests)
 endfunction()
 
-# aecal_fuzzer(NAME <name> SOURCES ... LIBS ... [CORPUS <dir>]): a libFuzzer target, built only
-# with -DAECAL_BUILD_FUZZERS=ON and clang, part of target aecal_fuzzers, and a ctest test labelled
-# "fuzz" that runs it for AECAL_FUZZ_SECONDS on a copy of the committed seed corpus.
+# aecal_fuzzer(NAME <name> SOURCES ... LIBS ... [CORPUS <dir>] [MAX_LEN <bytes>]): a libFuzzer
+# target, built only with -DAECAL_BUILD_FUZZERS=ON and clang, part of target aecal_fuzzers, and a
+# ctest test labelled "fuzz" that runs it for AECAL_FUZZ_SECONDS on a copy of the committed seed
+# corpus. MAX_LEN: the largest input it makes (libFuzzer's -max_len; default: the largest seed,
+# at least 4096 bytes).
 function(aecal_fuzzer)
   if(NOT AECAL_BUILD_FUZZERS)
     return()
   endif()
-  cmake_parse_arguments(F "" "NAME;CORPUS" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(F "" "NAME;CORPUS;MAX_LEN" "SOURCES;LIBS" ${ARGN})
   add_executable(${F_NAME} ${F_SOURCES})
   target_compile_options(${F_NAME} PRIVATE -fsanitize=fuzzer,address,undefined
     -fno-sanitize-recover=undefined)
@@ -67,8 +69,13 @@ function(aecal_fuzzer)
   else()
     set(seed "")
   endif()
+  if(F_MAX_LEN)
+    set(max_len "-max_len=${F_MAX_LEN}")
+  else()
+    set(max_len "")
+  endif()
   add_test(NAME fuzz.${F_NAME}
     COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-      sh -c "rm -rf '${work}' && mkdir -p '${work}' && { [ -z '${seed}' ] || cp -r '${seed}'/. '${work}'/; } && '$<TARGET_FILE:${F_NAME}>' -max_total_time=${AECAL_FUZZ_SECONDS} -print_final_stats=1 '${work}'")
+      sh -c "rm -rf '${work}' && mkdir -p '${work}' && { [ -z '${seed}' ] || cp -r '${seed}'/. '${work}'/; } && '$<TARGET_FILE:${F_NAME}>' -max_total_time=${AECAL_FUZZ_SECONDS} ${max_len} -print_final_stats=1 '${work}'")
   set_tests_properties(fuzz.${F_NAME} PROPERTIES LABELS fuzz TIMEOUT 300)
 endfunction()

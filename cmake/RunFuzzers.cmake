@@ -11,7 +11,7 @@ endfunction()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=${CLANGXX} -DAECAL_BUILD_FUZZERS=ON
     -DAECAL_FUZZ_SECONDS=${SECONDS} -DAECAL_BUILD_APPS=OFF -DAECAL_BUILD_BENCHMARKS=OFF
-    -DAECAL_BUILD_TOOLS=OFF "-DAECAL_MODULES=core|io|serial_ae|ur"
+    -DAECAL_BUILD_TOOLS=OFF "-DAECAL_MODULES=core|io|collect|serial_ae|ur"
   RESULT_VARIABLE rc)
 check("${rc}" "configure")
 execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR} --target aecal_fuzzers -j2

@@ -51,6 +51,7 @@
 #include "collect_manual.hpp"
 #include "collect_world.hpp"
 #include "commands.hpp"
+#include "sim_config_file.hpp"
 
 namespace {
 
@@ -91,21 +92,6 @@ struct CollectArgs {
 
 std::atomic<bool> g_interrupt{false};
 extern "C" void onSigint(int) { g_interrupt = true; }
-
-aecal::sim::SimConfig readSimConfig(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in)
-    throw aecal::IoError(
-        fmt::format("cannot open simulator config '{}'; check the path (--sim CONFIG)", file));
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  try {
-    return nlohmann::json::parse(text).get<aecal::sim::SimConfig>();
-  } catch (const nlohmann::json::parse_error& e) {
-    throw aecal::ParseError(file, 0, 0, std::string("invalid JSON: ") + e.what());
-  } catch (const aecal::InvalidArgument& e) {
-    throw aecal::InvalidArgument(fmt::format("{}: {}", file, e.what()));
-  }
-}
 
 aecal::Protocol resolveProtocol(const std::string& name_or_file) {
   if (auto named = aecal::namedProtocol(name_or_file)) return *named;
@@ -315,9 +301,10 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
   aecal::sim::SimConfig config;
   if (contents) {
     if (contents->context.contains("sim_config"))
-      config = contents->context.at("sim_config").get<aecal::sim::SimConfig>();
+      config = aecal::cli::simConfigFromJournal(contents->context.at("sim_config"),
+                                                  a.resume);
   } else {
-    if (!a.sim_config.empty()) config = readSimConfig(a.sim_config);
+    if (!a.sim_config.empty()) config = aecal::cli::readSimConfigFile(a.sim_config, "--sim CONFIG");
     if (a.seed) config.seed = *a.seed;
   }
   return std::make_unique<aecal::cli::SimCollectWorld>(config);

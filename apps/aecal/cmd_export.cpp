@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
@@ -75,6 +76,11 @@ aecal::io::PlusImageGeometry plusGeometry(const ExportArgs& a, const aecal::Cali
 }
 
 void runExport(const ExportArgs& a) {
+  // Frame names first: nothing is read or written for a name tf2 or a URDF cannot hold.
+  for (const auto& [option, name] : {std::pair{"--parent", &a.parent}, std::pair{"--child", &a.child}})
+    if (const std::string p = aecal::io::rosFrameNameProblem(*name); !p.empty())
+      throw aecal::InvalidArgument(fmt::format("{}: frame name {} (docs/formats.md \"Exports\")",
+                                               option, p));
   const bool to_stdout = a.output.empty() || aecal::io::isStandardOutput(a.output);
   aecal::io::CommandFiles files;  // never the result itself (docs/cli.md "Output files")
   files.input(a.result, "the result (RESULT)");
@@ -89,6 +95,11 @@ void runExport(const ExportArgs& a) {
         a.result, r.observability.verdict, r.summary.termination));
   }
   const Eigen::Isometry3d& X = r.tool_T_image;
+  // The reader bounds every number (docs/formats.md "Bounds"); what is derived from them must be
+  // finite too before anything is written.
+  if (!X.matrix().allFinite() || !std::isfinite(rmsMm(r.residuals_mm)))
+    throw aecal::InvalidArgument(fmt::format(
+        "{}: X or the RMS residual is not finite; nothing was written (solve again)", a.result));
   const aecal::io::RosFrames frames{a.parent, a.child};
   const std::string source = to_stdout ? "<stdout>" : a.output;
   std::string text;
@@ -140,8 +151,7 @@ const bool registered = aecal::cli::registerCommand(
            "Example: aecal export result.json --format plus --spacing 0.1 --image-size 380,400 "
            "-o ImageToProbe.xml");
        cmd->add_option("result", args->result, "Result JSON written by 'aecal solve' or 'collect'")
-           ->required()
-           ->check(CLI::ExistingFile);
+           ->required();  // checked by the input policy (docs/cli.md "Input files"), exit 1
        cmd->add_option("--format,-f", args->format, "plus | tfm | ros | urdf")
            ->required()
            ->check(CLI::IsMember({"plus", "tfm", "ros", "urdf"}));

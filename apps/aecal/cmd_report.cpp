@@ -22,6 +22,7 @@
 
 #include "aecal/core/dataset.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/input_file.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/io/io.hpp"
 #include "aecal/io/output.hpp"
@@ -40,10 +41,24 @@ struct ReportArgs {
   bool no_timestamp = false;
 };
 
-std::string readText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw aecal::IoError("cannot open result file '" + path.string() + "'; check the path");
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+/// The data set a result names (provenance), which the user did not give: read by the input
+/// policy like any input, but a crafted result may name any file, so a file that is not a data
+/// set is reported by its location only, never by what it holds (docs/cli.md "aecal report").
+/// nullopt with `why` set when it cannot be used.
+std::optional<aecal::Dataset> readRecordedDataset(const fs::path& path, std::string* why) {
+  try {
+    return aecal::io::readDataset(path);
+  } catch (const aecal::ParseError& e) {
+    *why = fmt::format("is not an aecal data set (the reader stopped at {}{}{}; its contents are "
+                       "not shown)",
+                       e.file(), e.line() ? ":" + std::to_string(e.line()) : std::string(),
+                       e.column() ? ":" + std::to_string(e.column()) : std::string());
+  } catch (const aecal::IoError& e) {  // the input policy's message names the path only
+    *why = fmt::format("cannot be read ({})", e.what());
+  } catch (const aecal::InvalidArgument& e) {  // e.g. not .csv / .json
+    *why = fmt::format("cannot be read ({})", e.what());
+  }
+  return std::nullopt;
 }
 
 std::string utcNow() {
@@ -81,7 +96,7 @@ void run(const ReportArgs& a) {
     if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
     aecal::io::checkOutputWritable(out, "the report (-o)");
   }
-  const std::string text = readText(a.result);
+  const std::string text = aecal::readInputFile(a.result, "result file");
   const aecal::CalibrationResult result = aecal::io::parseResult(text, a.result);
   const nlohmann::json raw = nlohmann::json::parse(text);  // valid: parseResult accepted it
 
@@ -105,8 +120,19 @@ void run(const ReportArgs& a) {
       recorded_files.datasetInput(*recorded, "the data set the result names");
       recorded_files.output(out, "the report (-o)");
       recorded_files.check();
-      data = aecal::io::readDataset(*recorded);
-      options.data_name = recorded->string();
+      std::string why;
+      data = readRecordedDataset(*recorded, &why);
+      if (data) {
+        options.data_name = recorded->string();
+      } else {
+        options.no_data_reason = "The result names the data set '" + recorded->string() +
+                                 "', which " + why + "; run 'aecal report " + a.result +
+                                 " DATA' with its path to see per-observation data.";
+        fmt::print(stderr,
+                   "aecal report: warning: the data set '{}' named in '{}' {}; the report has "
+                   "no per-observation data (pass DATA to add it)\n",
+                   recorded->string(), a.result, why);
+      }
     } else {
       options.no_data_reason = "The result names the data set '" + recorded->string() +
                                "', which does not exist here; run 'aecal report " + a.result +

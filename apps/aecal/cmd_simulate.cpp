@@ -26,6 +26,7 @@
 #include "aecal/io/output.hpp"
 #include "aecal/sim/sim.hpp"
 #include "commands.hpp"
+#include "sim_config_file.hpp"
 
 namespace {
 
@@ -40,41 +41,6 @@ struct SimulateArgs {
   aecal::sim::SimulateOptions options;
   bool print_config = false;
 };
-
-/// 1-based line and column of byte `offset` in `text`.
-std::pair<std::size_t, std::size_t> lineColumn(const std::string& text, std::size_t offset) {
-  std::size_t line = 1, column = 1;
-  for (std::size_t i = 0; i < std::min(offset, text.size()); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      column = 1;
-    } else {
-      ++column;
-    }
-  }
-  return {line, column};
-}
-
-aecal::sim::SimConfig readConfig(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw aecal::IoError(
-        fmt::format("cannot open simulator config '{}'; check the path (--config)", file));
-  }
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    const auto [line, column] = lineColumn(text, e.byte == 0 ? 0 : e.byte - 1);
-    throw aecal::ParseError(file, line, column, std::string("invalid JSON: ") + e.what());
-  }
-  try {
-    return j.get<aecal::sim::SimConfig>();
-  } catch (const aecal::InvalidArgument& e) {
-    throw aecal::InvalidArgument(fmt::format("{}: {}", file, e.what()));
-  }
-}
 
 aecal::Protocol resolveProtocol(const std::string& name_or_file) {
   if (auto named = aecal::namedProtocol(name_or_file)) return *named;
@@ -91,7 +57,7 @@ std::string fmtVector(const Eigen::Vector3d& v) {
 }
 
 void runSimulate(const SimulateArgs& a, const std::string& command_line) {
-  aecal::sim::SimConfig config = a.config.empty() ? aecal::sim::SimConfig{} : readConfig(a.config);
+  aecal::sim::SimConfig config = a.config.empty() ? aecal::sim::SimConfig{} : aecal::cli::readSimConfigFile(a.config, "--config");
   if (a.seed) config.seed = *a.seed;
   if (a.print_config) {
     fmt::print("{}\n", nlohmann::json(config).dump(2));

@@ -21,92 +21,12 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-extern char** environ;
+#include "cli_run.hpp"
 
 namespace fs = std::filesystem;
+using namespace aecal_cli_test;
 
 namespace {
-
-struct Scratch {
-  Scratch() {
-    std::random_device rd;
-    path = fs::temp_directory_path() / ("aecal_out_" + std::to_string(rd()));
-    fs::create_directories(path);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  fs::path path;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct Run {
-  int status = -1;
-  std::string out, err;
-};
-
-/// Runs `argv` with stdout and stderr kept apart (through files); stdin /dev/null.
-Run spawn(std::vector<std::string> argv) {
-  static int counter = 0;
-  const fs::path base = fs::temp_directory_path() / ("aecal_out_run_" + std::to_string(::getpid()) +
-                                                     "_" + std::to_string(++counter));
-  const std::string out = base.string() + ".out", err = base.string() + ".err";
-  std::vector<char*> cargv;
-  for (auto& a : argv) cargv.push_back(a.data());
-  cargv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int spawned = posix_spawn(&pid, cargv[0], &fa, nullptr, cargv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  REQUIRE(spawned == 0);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  int st = 0;
-  while (waitpid(pid, &st, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &st, 0);
-      FAIL("did not finish within 120 s");
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  Run r;
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-  r.out = slurp(out);
-  r.err = slurp(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
-
-/// `aecal ARGS...`, optionally after shell commands (e.g. "ulimit -f 1;").
-Run aecal(const std::vector<std::string>& args, const std::string& shell_prefix = "") {
-  if (shell_prefix.empty()) {
-    std::vector<std::string> argv{AECAL_EXE};
-    argv.insert(argv.end(), args.begin(), args.end());
-    return spawn(argv);
-  }
-  std::string cmd = shell_prefix + " exec '" + std::string(AECAL_EXE) + "'";
-  for (const auto& a : args) cmd += " '" + a + "'";
-  return spawn({"/bin/sh", "-c", cmd});
-}
-
-/// A command line as a user would paste it into a POSIX shell.
-Run shell(const std::string& command) { return spawn({"/bin/sh", "-c", command}); }
-
-bool contains(const std::string& text, const std::string& what) {
-  return text.find(what) != std::string::npos;
-}
 
 /// A small simulated data set (CSV + sidecar) at `csv`.
 void simulate(const fs::path& csv) {

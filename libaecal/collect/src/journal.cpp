@@ -14,7 +14,10 @@
 
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/input_file.hpp"
+#include "aecal/core/json_text.hpp"
 #include "aecal/core/tag.hpp"
 
 namespace aecal::collect {
@@ -56,6 +59,11 @@ AeReading readingFromJson(const json& j) {
   r.es = j.at("es").get<int>();
   r.tc = j.at("tc").get<int>();
   r.t_s = j.at("t_s").get<double>();
+  // The readers' ranges (aecal/core/bounds.hpp): a journal is a data set in the making.
+  for (const std::string& p :
+       {bounds::ntotalProblem(r.ntotal), bounds::esProblem(r.es, r.ntotal),
+        bounds::tcProblem(r.tc), bounds::delayProblem(r.dly_samples), bounds::timeProblem(r.t_s)})
+    if (!p.empty()) throw InvalidArgument("reading: " + p);
   return r;
 }
 
@@ -149,6 +157,14 @@ JournalObservation observationFromJson(const json& j) {
   ob.base_T_tool = poseFromJson(j.at("base_T_tool"), "base_T_tool");
   ob.p_image = vecFromJson<3>(j.at("p_image"), "p_image");
   ob.time_s = j.at("time_s").get<double>();
+  if (const std::string p = bounds::timeProblem(ob.time_s); !p.empty())
+    throw InvalidArgument("time_s: " + p);
+  for (int k = 0; k < 3; ++k) {
+    if (const std::string p = bounds::lengthProblem(ob.p_image(k)); !p.empty())
+      throw InvalidArgument("p_image: " + p);
+    if (const std::string p = bounds::lengthProblem(ob.base_T_tool.translation()(k)); !p.empty())
+      throw InvalidArgument("base_T_tool translation: " + p);
+  }
   ob.tags = j.at("tags").get<std::vector<std::string>>();
   for (const auto& s : j.at("tc_profile"))
     ob.tc_profile.push_back(TcSample{s.at(0).get<double>(), s.at(1).get<int>()});
@@ -163,6 +179,33 @@ JournalObservation observationFromJson(const json& j) {
   o.cost.gap_mm = c.value("gap_mm", 0.0);
   o.cost.estimate_used = c.value("estimate_used", false);
   return o;
+}
+
+/// The header's context, as aecal collect writes it (apps/aecal/collect_world.hpp): each key
+/// it reads back on --resume has the type it was written with, so a resume never meets a
+/// JSON type error later.
+void checkContext(const json& context) {
+  const auto need = [&](const char* key, bool ok, const char* what) {
+    if (context.contains(key) && !ok)
+      throw InvalidArgument(fmt::format("the header's context.{} is {}, not {}", key,
+                                        context.at(key).type_name(), what));
+  };
+  const auto is = [&](const char* key, json::value_t t) {
+    return context.contains(key) && context.at(key).type() == t;
+  };
+  for (const char* key : {"world", "robot", "ae"})
+    need(key, is(key, json::value_t::string), "a string");
+  for (const char* key : {"rtde_port", "secondary_port", "dashboard_port", "baud"})
+    need(key, context.contains(key) && context.at(key).is_number_integer(), "an integer");
+  need("sim_config", is("sim_config", json::value_t::object), "an object");
+  need("adaptive", is("adaptive", json::value_t::object), "an object");
+  if (context.contains("adaptive")) {
+    const json& a = context.at("adaptive");
+    if (a.contains("target_corner_sigma_mm") && !a.at("target_corner_sigma_mm").is_number())
+      throw InvalidArgument("the header's context.adaptive.target_corner_sigma_mm is not a number");
+    if (a.contains("budget") && !a.at("budget").is_number_unsigned())
+      throw InvalidArgument("the header's context.adaptive.budget is not a non-negative integer");
+  }
 }
 
 /// A protocol label becomes the observation's tag; refuse one the data set could not hold
@@ -390,33 +433,33 @@ void JournalWriter::writeSkip(int target, const std::string& reason, double time
 void JournalWriter::writeEnd(double time_s) { writeLine({{"type", "end"}, {"time_s", time_s}}); }
 
 JournalContents readJournal(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    throw IoError(fmt::format("cannot open journal '{}': {}", path.string(), std::strerror(errno)));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  return parseJournal(readInputFile(path, "journal"), path.string());  // core/input_file.hpp
+}
+
+JournalContents parseJournal(std::string_view text, const std::string& name) {
   JournalContents c;
   std::size_t pos = 0, line_no = 0;
   while (pos < text.size()) {
     ++line_no;
     const std::size_t nl = text.find('\n', pos);
-    const bool complete = nl != std::string::npos;
-    const std::string line = text.substr(pos, complete ? nl - pos : std::string::npos);
+    const bool complete = nl != std::string_view::npos;
+    const std::string line(text.substr(pos, complete ? nl - pos : std::string_view::npos));
     if (!complete) {
       // The engine counts a line as written only after its newline reached the disk (one
       // write + fsync), so a line without one was never acknowledged: drop it.
       c.warning = fmt::format(
           "{}:{}: dropped a torn last line ({} bytes, a run interrupted mid-write); nothing "
           "recorded before it is lost",
-          path.string(), line_no, line.size());
+          name, line_no, line.size());
       break;
     }
     json j;
+    // Nesting depth and repeated keys (aecal/core/json_text.hpp), with the journal's line.
+    checkJsonText(line, name, line_no);
     try {
       j = json::parse(line);
     } catch (const json::parse_error& e) {
-      throw ParseError(path.string(), line_no, 0,
+      throw ParseError(name, line_no, 0,
                        std::string("not a JSON line (") + e.what() +
                            "); the journal is damaged: fix or remove this line");
     }
@@ -440,6 +483,7 @@ JournalContents readJournal(const std::filesystem::path& path) {
               "the header's \"context\" is {}, not an object (aecal writes an object: the "
               "world, devices and simulator config)",
               c.context.type_name()));
+        checkContext(c.context);
         for (std::size_t k = 0; k < c.protocol.targets.size(); ++k)
           checkLabel(c.protocol.targets[k].label, fmt::format("protocol target {}", k + 1));
       } else if (type == "origin") {
@@ -488,7 +532,7 @@ JournalContents readJournal(const std::filesystem::path& path) {
     } catch (const ParseError&) {
       throw;
     } catch (const std::exception& e) {
-      throw ParseError(path.string(), line_no, 0,
+      throw ParseError(name, line_no, 0,
                        std::string(e.what()) +
                            "; aecal did not write this line so (edited or damaged): restore it, "
                            "or start a new collection with another --journal (docs/collect.md "
@@ -498,7 +542,7 @@ JournalContents readJournal(const std::filesystem::path& path) {
     pos = nl + 1;
   }
   if (c.header.is_null())
-    throw ParseError(path.string(), 1, 0,
+    throw ParseError(name, 1, 0,
                      text.empty() ? "the journal is empty (0 bytes): the run that created it "
                                     "stopped before writing its header (older versions of "
                                     "aecal could leave this), so nothing was recorded; delete "

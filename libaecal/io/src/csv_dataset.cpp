@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/io/dataset_io.hpp"
 #include "detail.hpp"
@@ -136,7 +137,33 @@ class CsvReader {
       fail(line, f.column,
            fmt::format("column '{}': expected a finite number, found '{}'", name, f.text));
     }
+    if (const std::string p = boundProblem(c, v); !p.empty())
+      fail(line, f.column, fmt::format("column '{}': {}", name, p));
     return v;
+  }
+
+  /// The column's range (aecal/core/bounds.hpp); rotation entries are bounded by the
+  /// orthonormality check, ES by ntotal (checked in row()).
+  static std::string boundProblem(Column c, double v) {
+    switch (c) {
+      case kTime:
+      case kReadingTime:
+        return bounds::timeProblem(v);
+      case kTx:
+      case kTy:
+      case kTz:
+      case kPx:
+      case kPz:
+        return bounds::lengthProblem(v);
+      case kDly:
+        return bounds::delayProblem(v);
+      case kNtotal:
+        return bounds::ntotalProblem(static_cast<int>(v));
+      case kTc:
+        return bounds::tcProblem(static_cast<int>(v));
+      default:
+        return {};
+    }
   }
 
   int integer(const Field& f, std::size_t line, Column c) const {
@@ -148,6 +175,8 @@ class CsvReader {
       fail(line, f.column,
            fmt::format("column '{}': expected an integer, found '{}'", name, f.text));
     }
+    if (const std::string p = boundProblem(c, v); !p.empty())
+      fail(line, f.column, fmt::format("column '{}': {}", name, p));
     return v;
   }
 
@@ -274,6 +303,8 @@ class CsvReader {
       r.ntotal = integer(at(kNtotal), line.number, kNtotal);
       r.dly_samples = number(at(kDly), line.number, kDly);
       r.es = integer(at(kEs), line.number, kEs);
+      if (const std::string p = bounds::esProblem(r.es, r.ntotal); !p.empty())
+        fail(line.number, at(kEs).column, "column 'es': " + p);
       r.tc = integer(at(kTc), line.number, kTc);
       if (has(kReadingTime)) r.t_s = number(at(kReadingTime), line.number, kReadingTime);
       ob.reading = r;

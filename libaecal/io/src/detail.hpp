@@ -59,7 +59,8 @@ To convertJson(const From& v) {
 /// (shortest round-trip form), a final newline.
 std::string prettyJson(const ojson& v);
 
-/// Whole file as bytes; IoError naming `what` and the path when it cannot be opened/read.
+/// Whole file as bytes by the input policy (aecal/core/input_file.hpp: regular files only, at
+/// most 2 GiB); IoError naming `what`, the path and what it really is.
 std::string readTextFile(const std::filesystem::path& path, std::string_view what);
 
 /// Writes `text` to `path` by the output policy (aecal/io/output.hpp: a temporary file and a
@@ -139,6 +140,11 @@ class JsonCursor {
 
   /// A finite number.
   double finiteNumber() const;
+  /// finiteNumber() checked by `problem` (aecal/core/bounds.hpp), which fails here when it says
+  /// what is wrong: e.g. boundedNumber(bounds::timeProblem).
+  double boundedNumber(std::string (*problem)(double)) const;
+  /// A length [mm] within bounds::kMaxLengthMm.
+  double lengthMm() const;
   /// A number, or one of the strings "Infinity", "-Infinity", "NaN".
   double numberOrNonFinite() const;
   int integer() const;
@@ -168,7 +174,16 @@ class JsonCursor {
     }
     return m;
   }
-  /// A rigid transform as a row-major 4x4 (last row exactly 0 0 0 1, rotation checked).
+  /// N lengths [mm] (lengthMm()).
+  template <int N>
+  Eigen::Matrix<double, N, 1> lengthsMm() const {
+    arraySize(N);
+    Eigen::Matrix<double, N, 1> v;
+    for (int i = 0; i < N; ++i) v(i) = element(static_cast<std::size_t>(i)).lengthMm();
+    return v;
+  }
+  /// A rigid transform as a row-major 4x4 (last row exactly 0 0 0 1, rotation checked,
+  /// translation a length within bounds::kMaxLengthMm).
   Eigen::Isometry3d rigidTransform() const;
   /// Requires "format" == `format` and "version" <= `max_version`; returns the version.
   int checkFormat(std::string_view format, int max_version) const;

@@ -195,7 +195,43 @@ Eigen::Isometry3d tool_T_imageFromItk(std::string_view text, const std::string& 
   return rigidFrom(F * M.inverse() * F, source_name, "ITK transform");
 }
 
+std::string rosFrameNameProblem(const std::string& name) {
+  if (name.empty()) return "it is empty";
+  const auto shown = [&] {
+    std::string s;
+    for (const char ch : name.substr(0, 40)) {
+      const auto u = static_cast<unsigned char>(ch);
+      s += u < 0x20 || u >= 0x7f ? fmt::format("\\x{:02x}", u) : std::string(1, ch);
+    }
+    return "'" + s + (name.size() > 40 ? "...'" : "'");
+  };
+  const auto letter = [](char ch) { return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z'); };
+  if (name.front() == '/')
+    return shown() + " starts with '/': tf2 frame ids have no leading slash; drop it";
+  if (!letter(name.front())) return shown() + " must start with a letter";
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char ch = name[i];
+    if (!(letter(ch) || (ch >= '0' && ch <= '9') || ch == '_' || ch == '/'))
+      return fmt::format("{} has a character that is not allowed at position {} (frame names "
+                         "use letters, digits, '_' and '/')",
+                         shown(), i + 1);
+    if (ch == '/' && (i + 1 == name.size() || name[i + 1] == '/'))
+      return shown() + " has an empty namespace part ('//' or a trailing '/')";
+  }
+  return {};
+}
+
+namespace {
+void requireFrameNames(const RosFrames& frames) {
+  if (const std::string p = rosFrameNameProblem(frames.parent); !p.empty())
+    throw InvalidArgument("parent frame name: " + p);
+  if (const std::string p = rosFrameNameProblem(frames.child); !p.empty())
+    throw InvalidArgument("child frame name: " + p);
+}
+}  // namespace
+
 std::string rosStaticTransformYaml(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames) {
+  requireFrameNames(frames);
   const Eigen::Vector3d t_m = tool_T_image.translation() / 1000.0;
   const Eigen::Quaterniond q(tool_T_image.linear());
   const auto f = [](double v) { return formatDouble(v); };
@@ -238,6 +274,7 @@ Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::stri
 }
 
 std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames) {
+  requireFrameNames(frames);
   const Eigen::Matrix3d R = tool_T_image.linear();
   // URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll), angles about the fixed parent axes.
   // At pitch = +-pi/2 (gimbal lock) only roll - yaw (or roll + yaw) is defined: take roll = 0,

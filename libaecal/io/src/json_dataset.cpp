@@ -1,6 +1,7 @@
 // The one-file JSON data set ("format": "aecal-dataset") and the pieces the CSV sidecar shares.
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/io/dataset_io.hpp"
 #include "detail.hpp"
@@ -21,21 +22,28 @@ detail::ojson readingToJson(const AeReading& r) {
 
 AeReading readingFromJson(const detail::JsonCursor& c) {
   c.requireObject({"ntotal", "dly_samples", "es", "tc", "t_s"});
+  // Ranges: aecal/core/bounds.hpp, the localisation's own.
   AeReading r;
-  r.ntotal = c.member("ntotal").integer();
-  r.dly_samples = c.member("dly_samples").finiteNumber();
-  r.es = c.member("es").integer();
-  r.tc = c.member("tc").integer();
-  if (const auto t = c.optionalMember("t_s")) r.t_s = t->finiteNumber();
+  const detail::JsonCursor ntotal = c.member("ntotal");
+  r.ntotal = ntotal.integer();
+  if (const std::string p = bounds::ntotalProblem(r.ntotal); !p.empty()) ntotal.fail(p);
+  r.dly_samples = c.member("dly_samples").boundedNumber(bounds::delayProblem);
+  const detail::JsonCursor es = c.member("es");
+  r.es = es.integer();
+  if (const std::string p = bounds::esProblem(r.es, r.ntotal); !p.empty()) es.fail(p);
+  const detail::JsonCursor tc = c.member("tc");
+  r.tc = tc.integer();
+  if (const std::string p = bounds::tcProblem(r.tc); !p.empty()) tc.fail(p);
+  if (const auto t = c.optionalMember("t_s")) r.t_s = t->boundedNumber(bounds::timeProblem);
   return r;
 }
 
 Observation observationFromJson(const detail::JsonCursor& c) {
   c.requireObject({"time_s", "base_T_tool", "p_image_xz", "reading", "tags", "tc_profile"});
   Observation ob;
-  if (const auto t = c.optionalMember("time_s")) ob.time_s = t->finiteNumber();
+  if (const auto t = c.optionalMember("time_s")) ob.time_s = t->boundedNumber(bounds::timeProblem);
   ob.base_T_tool = c.member("base_T_tool").rigidTransform();
-  const Eigen::Vector2d xz = c.member("p_image_xz").vector<2>();
+  const Eigen::Vector2d xz = c.member("p_image_xz").lengthsMm<2>();
   ob.p_image = Eigen::Vector3d(xz.x(), 0.0, xz.y());
   if (const auto r = c.optionalMember("reading")) ob.reading = readingFromJson(*r);
   if (const auto tags = c.optionalMember("tags")) {

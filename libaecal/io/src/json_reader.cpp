@@ -5,15 +5,18 @@
 
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/json_text.hpp"
 #include "detail.hpp"
 
 namespace aecal::io::detail {
 
 namespace {
 
-/// Minimal JSON scanner for locateJsonPointer: only called on text nlohmann already parsed,
-/// so it can assume valid syntax and returns npos when that assumption fails.
+/// Minimal JSON scanner for locateJsonPointer: only called on text parseJsonText accepted, so
+/// it can assume valid syntax (returns npos when that assumption fails) and nesting at most
+/// kMaxJsonDepth deep (skipValue recurses once per level).
 class Scanner {
  public:
   explicit Scanner(std::string_view text) : t_(text) {}
@@ -198,6 +201,9 @@ nlohmann::json parseJsonText(std::string_view text, const std::string& source_na
   if (text.find_first_not_of(" \t\r\n") == std::string_view::npos) {
     throw ParseError(source_name, 1, 1, "empty file: expected a JSON object (docs/formats.md)");
   }
+  // Depth and repeated keys first (aecal/core/json_text.hpp): nlohmann accepts both, and the
+  // Scanner below recurses on depth.
+  checkJsonText(text, source_name);
   try {
     return nlohmann::json::parse(text.begin(), text.end());
   } catch (const nlohmann::json::parse_error& e) {
@@ -319,6 +325,14 @@ double JsonCursor::finiteNumber() const {
   return v;
 }
 
+double JsonCursor::boundedNumber(std::string (*problem)(double)) const {
+  const double v = finiteNumber();
+  if (const std::string p = problem(v); !p.empty()) fail(p);
+  return v;
+}
+
+double JsonCursor::lengthMm() const { return boundedNumber(bounds::lengthProblem); }
+
 double JsonCursor::numberOrNonFinite() const {
   if (value_->is_string()) {
     const auto& s = value_->get_ref<const std::string&>();
@@ -360,6 +374,9 @@ Eigen::Isometry3d JsonCursor::rigidTransform() const {
     element(3).expected("the last row [0, 0, 0, 1] of a rigid transform");
   }
   if (const std::string p = rotationProblem(M.topLeftCorner<3, 3>()); !p.empty()) fail(p);
+  for (std::size_t r = 0; r < 3; ++r)
+    if (const std::string p = bounds::lengthProblem(M(static_cast<Eigen::Index>(r), 3)); !p.empty())
+      element(r).element(3).fail("translation: " + p);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = M.topLeftCorner<3, 3>();
   T.translation() = M.topRightCorner<3, 1>();
@@ -405,14 +422,6 @@ ojson probeToJson(const ProbeGeometry& probe, ProbeKeys keys) {
   return j;
 }
 
-namespace {
-double positive(const JsonCursor& c) {
-  const double v = c.finiteNumber();
-  if (!(v > 0)) c.expected("a positive number");
-  return v;
-}
-}  // namespace
-
 ProbeGeometry probeFromJson(const JsonCursor& c, ProbeKeys keys) {
   if (keys == ProbeKeys::WithSos)
     c.requireObject(
@@ -422,11 +431,12 @@ ProbeGeometry probeFromJson(const JsonCursor& c, ProbeKeys keys) {
   ProbeGeometry g;
   const JsonCursor n = c.member("element_count");
   g.element_count = n.integer();
-  if (g.element_count < 1) n.expected("a positive element count");
-  g.aperture_mm = positive(c.member("aperture_mm"));
-  g.sampling_rate_hz = positive(c.member("sampling_rate_hz"));
-  if (keys == ProbeKeys::WithSos) g.sos_m_per_s = positive(c.member("sos_m_per_s"));
-  g.depth_mm = positive(c.member("depth_mm"));
+  if (const std::string p = bounds::elementCountProblem(g.element_count); !p.empty()) n.fail(p);
+  g.aperture_mm = c.member("aperture_mm").boundedNumber(bounds::apertureProblem);
+  g.sampling_rate_hz = c.member("sampling_rate_hz").boundedNumber(bounds::samplingRateProblem);
+  if (keys == ProbeKeys::WithSos)
+    g.sos_m_per_s = c.member("sos_m_per_s").boundedNumber(bounds::sosProblem);
+  g.depth_mm = c.member("depth_mm").boundedNumber(bounds::depthProblem);
   return g;
 }
 
@@ -440,7 +450,7 @@ GroundTruth truthFromJson(const JsonCursor& c) {
   c.requireObject({"tool_T_image", "P_base_mm", "sos_true_m_per_s"});
   GroundTruth t;
   t.tool_T_image = c.member("tool_T_image").rigidTransform();
-  t.P_base = c.member("P_base_mm").vector<3>();
+  t.P_base = c.member("P_base_mm").lengthsMm<3>();
   if (const auto s = c.optionalMember("sos_true_m_per_s")) {
     t.sos_true_m_per_s = s->finiteNumber();
     if (t.sos_true_m_per_s < 0) s->expected("a speed >= 0 (0 = unknown)");
@@ -465,8 +475,10 @@ std::vector<TcSample> tcProfileFromJson(const JsonCursor& c) {
   if (tc.arraySize() != n) tc.expected(fmt::format("an array of {} (as many as y_mm)", n));
   std::vector<TcSample> out(n);
   for (std::size_t i = 0; i < n; ++i) {
-    out[i].y_mm = y.element(i).finiteNumber();
-    out[i].tc = tc.element(i).integer();
+    out[i].y_mm = y.element(i).lengthMm();
+    const JsonCursor tci = tc.element(i);
+    out[i].tc = tci.integer();
+    if (const std::string p = bounds::tcProblem(out[i].tc); !p.empty()) tci.fail(p);
   }
   return out;
 }

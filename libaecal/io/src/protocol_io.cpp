@@ -52,7 +52,7 @@ Protocol protocolFromCursor(const detail::JsonCursor& c) {
     }
     target.rotation_rad = deg * kRadPerDeg;
     const detail::JsonCursor xz = t.member("ae_xz_mm");
-    target.ae_xz_mm = xz.vector<2>();
+    target.ae_xz_mm = xz.lengthsMm<2>();
     if (!(target.ae_xz_mm.y() > 0)) {
       xz.element(1).expected("a depth z > 0 mm (the AE must be below the array)");
     }

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/io/result_io.hpp"
 #include "detail.hpp"
@@ -60,7 +61,10 @@ SolverSummary summaryFromJson(const detail::JsonCursor& c) {
   SolverSummary s;
   s.solver = c.member("solver").string();
   s.converged = c.member("converged").boolean();
-  if (const auto v = c.optionalMember("iterations")) s.iterations = v->integer();
+  if (const auto v = c.optionalMember("iterations")) {
+    s.iterations = v->integer();
+    if (s.iterations < 0) v->expected("a count of iterations >= 0");
+  }
   if (const auto v = c.optionalMember("initial_cost")) s.initial_cost = v->numberOrNonFinite();
   if (const auto v = c.optionalMember("final_cost")) s.final_cost = v->numberOrNonFinite();
   if (const auto v = c.optionalMember("termination")) s.termination = v->string();
@@ -169,12 +173,11 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
     }
   }
 
-  r.P_base = c.member("P_base_mm").vector<3>();
+  r.P_base = c.member("P_base_mm").lengthsMm<3>();
   if (const auto s = c.optionalMember("scale_xz")) {
-    r.scale = s->vector<2>();
-    for (std::size_t i = 0; i < 2; ++i) {
-      if (!(r.scale(static_cast<Eigen::Index>(i)) > 0)) s->element(i).expected("a positive scale");
-    }
+    s->arraySize(2);
+    for (std::size_t i = 0; i < 2; ++i)
+      r.scale(static_cast<Eigen::Index>(i)) = s->element(i).boundedNumber(bounds::scaleProblem);
   }
   if (const auto s = c.optionalMember("scale_estimated")) r.scale_estimated = s->boolean();
   if (const auto v = c.optionalMember("covariance_X")) r.covariance_X = covarianceFromJson<6>(*v);
@@ -212,7 +215,9 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
     const std::size_t n = v->arraySize();
     for (std::size_t i = 0; i < n; ++i) {
       const detail::JsonCursor e = v->element(i);
-      const double res = e.numberOrNonFinite();
+      // A residual is a distance: finite and bounded like every length (a NaN here would
+      // reach the PLUS export's Error attribute and the report).
+      const double res = e.lengthMm();
       if (res < 0) e.expected("a residual norm >= 0");
       r.residuals_mm.push_back(res);
     }

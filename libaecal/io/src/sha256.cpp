@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/input_file.hpp"
 
 namespace aecal::io {
 
@@ -124,18 +125,10 @@ std::string sha256Hex(std::string_view bytes) {
 }
 
 std::string sha256File(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw IoError(fmt::format("cannot open '{}' to compute its SHA-256: {}", path.string(),
-                              std::strerror(errno)));
-  }
+  InputFile in(path, "the file to checksum");  // the input policy (aecal/core/input_file.hpp)
   Sha256 h;
   std::array<char, 1 << 16> chunk;
-  while (in) {
-    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    h.update(chunk.data(), static_cast<std::size_t>(in.gcount()));
-  }
-  if (in.bad()) throw IoError(fmt::format("cannot read '{}'", path.string()));
+  while (const std::size_t n = in.read(chunk.data(), chunk.size())) h.update(chunk.data(), n);
   return h.hexDigest();
 }
 

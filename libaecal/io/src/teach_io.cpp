@@ -25,9 +25,9 @@ TeachFile teachFromCursor(const detail::JsonCursor& c) {
   if (const auto d = c.optionalMember("created")) t.created = d->string();
   t.base_T_tool_O = c.member("base_T_tool_O").rigidTransform();
   const detail::JsonCursor px = c.member("base_t_Px_mm");
-  t.base_t_Px = px.vector<3>();
+  t.base_t_Px = px.lengthsMm<3>();
   const detail::JsonCursor py = c.member("base_t_Py_mm");
-  t.base_t_Py = py.vector<3>();
+  t.base_t_Py = py.lengthsMm<3>();
   const Eigen::Vector3d O = t.base_T_tool_O.translation();
   if ((t.base_t_Px - O).norm() < kMinTeachDistanceMm)
     px.fail(
@@ -39,7 +39,7 @@ TeachFile teachFromCursor(const detail::JsonCursor& c) {
         fmt::format("Py is {:.3f} mm from O; move at least {} mm along the image's "
                     "elevational axis from O and teach Py again",
                     (t.base_t_Py - O).norm(), kMinTeachDistanceMm));
-  t.tool_t_image_offset = c.member("tool_t_image_offset_mm").vector<3>();
+  t.tool_t_image_offset = c.member("tool_t_image_offset_mm").lengthsMm<3>();
   if (const auto up = c.optionalMember("base_up")) {
     const Eigen::Vector3d v = up->vector<3>();
     if (!(v.norm() > 1e-9)) up->expected("a non-zero direction (e.g. [0, 0, 1])");

@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/input_file.hpp"
 #include "aecal/core/tag.hpp"
 #include "aecal/io/output.hpp"
 #include "detail.hpp"
@@ -15,15 +17,7 @@
 namespace aecal::io::detail {
 
 std::string readTextFile(const std::filesystem::path& path, std::string_view what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw IoError(
-        fmt::format("cannot open {} '{}': {}", what, path.string(), std::strerror(errno)));
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw IoError(fmt::format("cannot read {} '{}'", what, path.string()));
-  return std::move(ss).str();
+  return readInputFile(path, what);  // the one input policy (aecal/core/input_file.hpp)
 }
 
 void writeTextFile(const std::filesystem::path& path, std::string_view text) {
@@ -78,6 +72,13 @@ void requireFinite(double v, std::size_t i, const char* field) {
         fmt::format("observation {}: {} = {} is not finite and cannot be written", i, field, v));
   }
 }
+/// What the readers would refuse is not written (aecal/core/bounds.hpp).
+void requireBound(const std::string& problem, std::size_t i, const char* field) {
+  if (!problem.empty()) {
+    throw InvalidArgument(fmt::format("observation {}: {}: {}; it cannot be written", i, field,
+                                      problem));
+  }
+}
 }  // namespace
 
 void validateForWrite(const Dataset& dataset) {
@@ -97,6 +98,10 @@ void validateForWrite(const Dataset& dataset) {
     }
     requireFinite(ob.p_image.x(), i, "p_image.x");
     requireFinite(ob.p_image.z(), i, "p_image.z");
+    requireBound(bounds::lengthProblem(ob.p_image.x()), i, "p_image.x");
+    requireBound(bounds::lengthProblem(ob.p_image.z()), i, "p_image.z");
+    for (int k = 0; k < 3; ++k)
+      requireBound(bounds::lengthProblem(M(k, 3)), i, "base_T_tool translation");
     if (ob.p_image.y() != 0.0) {
       throw InvalidArgument(fmt::format(
           "observation {}: p_image.y = {} but the formats store p as (x, 0, z); an AE seen in "
@@ -104,16 +109,27 @@ void validateForWrite(const Dataset& dataset) {
           i, ob.p_image.y()));
     }
     requireFinite(ob.time_s, i, "time_s");
+    requireBound(bounds::timeProblem(ob.time_s), i, "time_s");
     if (ob.reading) {
-      requireFinite(ob.reading->dly_samples, i, "reading.dly_samples");
-      requireFinite(ob.reading->t_s, i, "reading.t_s");
+      const AeReading& r = *ob.reading;
+      requireFinite(r.dly_samples, i, "reading.dly_samples");
+      requireFinite(r.t_s, i, "reading.t_s");
+      requireBound(bounds::ntotalProblem(r.ntotal), i, "reading.ntotal");
+      requireBound(bounds::esProblem(r.es, r.ntotal), i, "reading.es");
+      requireBound(bounds::tcProblem(r.tc), i, "reading.tc");
+      requireBound(bounds::delayProblem(r.dly_samples), i, "reading.dly_samples");
+      requireBound(bounds::timeProblem(r.t_s), i, "reading.t_s");
     }
     for (const std::string& t : ob.tags) {
       if (const std::string p = tagProblem(t); !p.empty()) {
         throw InvalidArgument(fmt::format("observation {}: {}", i, p));
       }
     }
-    for (const TcSample& s : ob.tc_profile) requireFinite(s.y_mm, i, "tc_profile.y_mm");
+    for (const TcSample& s : ob.tc_profile) {
+      requireFinite(s.y_mm, i, "tc_profile.y_mm");
+      requireBound(bounds::lengthProblem(s.y_mm), i, "tc_profile.y_mm");
+      requireBound(bounds::tcProblem(s.tc), i, "tc_profile.tc");
+    }
   }
   if (!isValidUtf8(dataset.provenance)) {
     throw InvalidArgument("the data set's provenance is not valid UTF-8");
@@ -122,6 +138,11 @@ void validateForWrite(const Dataset& dataset) {
   for (double v : {g.aperture_mm, g.sampling_rate_hz, g.sos_m_per_s, g.depth_mm}) {
     if (!std::isfinite(v)) throw InvalidArgument("probe geometry has a non-finite value");
   }
+  for (const std::string& p :
+       {bounds::elementCountProblem(g.element_count), bounds::apertureProblem(g.aperture_mm),
+        bounds::samplingRateProblem(g.sampling_rate_hz), bounds::sosProblem(g.sos_m_per_s),
+        bounds::depthProblem(g.depth_mm)})
+    if (!p.empty()) throw InvalidArgument("probe: " + p + "; it cannot be written");
   if (dataset.truth) {
     const GroundTruth& t = *dataset.truth;
     if (!t.tool_T_image.matrix().allFinite() || !t.P_base.allFinite() ||

@@ -1,11 +1,15 @@
 # aecal::collect tests. The engine tests drive the simulator (aecal::sim) when it is built.
-set(collect_test_sources test_search.cpp test_journal_safety.cpp)
+set(collect_test_sources test_search.cpp test_journal_safety.cpp test_journal_fuzz_corpus.cpp)
 set(collect_test_libs aecal::collect)
 if(TARGET aecal::sim)
   list(APPEND collect_test_sources test_engine_sim.cpp test_target_source.cpp)
   list(APPEND collect_test_libs aecal::sim)
 endif()
 aecal_test(NAME collect_tests SOURCES ${collect_test_sources} LIBS ${collect_test_libs})
+# test_journal_fuzz_corpus.cpp replays the journal parser's fuzz seeds.
+target_include_directories(collect_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(collect_tests PRIVATE
+  AECAL_JOURNAL_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
 # The journal's write + fsync promise under injected faults: its own executable because it
 # replaces write() and fsync() for the whole program (test_journal_durability.cpp).
 aecal_test(NAME collect_journal_durability_tests SOURCES test_journal_durability.cpp
@@ -19,4 +23,8 @@ endif()
 if(TARGET aecal::sim AND TARGET aecal::ceres)
   aecal_test(NAME collect_adaptive_tests SOURCES test_adaptive.cpp
     LIBS aecal::collect aecal::sim aecal::ceres)
+endif()
+# The journal parser's libFuzzer target (clang, -DAECAL_BUILD_FUZZERS=ON).
+if(AECAL_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

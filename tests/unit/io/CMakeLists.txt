@@ -12,7 +12,8 @@ endif()
 if(TARGET io_tests)
   target_include_directories(io_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(io_tests PRIVATE
-    AECAL_IO_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
+    AECAL_IO_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus"
+    AECAL_IO_TEACH_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus_teach")
 endif()
 if(AECAL_BUILD_FUZZERS)
   add_subdirectory(fuzz)

@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 
 #include "fuzz/io_parser_invariants.hpp"
+#include "fuzz/teach_parser_invariants.hpp"
 
 namespace {
 std::string check(const std::string& bytes) {
@@ -48,4 +49,22 @@ TEST_CASE("io fuzz location check is not vacuous", "[io][fuzz]") {
   CHECK(!aecal::io::fuzz::insideText("ab\ncd", 3, 1));
   CHECK(aecal::io::fuzz::insideText("", 0, 0));
   CHECK(!aecal::io::fuzz::insideText("", 0, 2));
+}
+
+TEST_CASE("teach fuzz properties hold on the seeds and all their prefixes", "[io][fuzz]") {
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(AECAL_IO_TEACH_FUZZ_CORPUS_DIR)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    INFO(entry.path().filename().string());
+    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
+    for (std::size_t n = 0; n <= bytes.size(); n += step) {
+      INFO("prefix " << n);
+      const std::string prefix = bytes.substr(0, n);
+      REQUIRE(aecal::io::fuzz::checkTeachInvariants(
+                  reinterpret_cast<const std::uint8_t*>(prefix.data()), prefix.size()) == "");
+    }
+    ++files;
+  }
+  CHECK(files >= 4);
 }

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -127,9 +128,12 @@ class JournalWriter {
   int fd_ = -1;
 };
 
-/// Reads a journal. Throws IoError if it cannot be opened, ParseError (file:line) for a bad
-/// line other than a torn last one.
+/// Reads a journal by the input policy (aecal/core/input_file.hpp). Throws IoError if it
+/// cannot be read (naming what the path really is), ParseError (file:line) for a bad line other
+/// than a torn last one.
 JournalContents readJournal(const std::filesystem::path& path);
+/// The same on a journal's text in memory; `name` is the file name in messages.
+JournalContents parseJournal(std::string_view text, const std::string& name);
 
 /// The data set of a journal: its observations in journal order, its probe, provenance
 /// "aecal collect journal <file>". The origin alignment is not part of it.

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "aecal/core/bounds.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/probe.hpp"
 
@@ -38,18 +39,16 @@ inline std::string localisationNumberText(double v) {
 /// Lateral AE position x [mm] from the element with the shortest delay (Eq. 1):
 ///     x = aperture_mm * (es - (ntotal + 1)/2) / ntotal.
 /// es = (ntotal + 1)/2 (the centre) gives 0; es = 1 gives -L/2 + pitch/2.
-/// Throws InvalidArgument if ntotal <= 0, es is outside [1, ntotal], or aperture_mm is not
-/// a finite positive length.
+/// Throws InvalidArgument if ntotal is outside [1, bounds::kMaxNtotal], es outside [1, ntotal],
+/// or aperture_mm is not a finite positive length.
 inline double lateralPositionMm(int es, int ntotal, double aperture_mm) {
-  if (ntotal <= 0) {
-    throw InvalidArgument("AE reading: ntotal = " + std::to_string(ntotal) +
-                          " (line triggers per frame) must be > 0; check the AE board's "
-                          "output format and the probe's element count");
+  // The ranges are the readers' (aecal/core/bounds.hpp).
+  if (const std::string p = bounds::ntotalProblem(ntotal); !p.empty()) {
+    throw InvalidArgument("AE reading: " + p +
+                          "; check the AE board's output format and the probe's element count");
   }
-  if (es < 1 || es > ntotal) {
-    throw InvalidArgument("AE reading: ES = " + std::to_string(es) +
-                          " (element with the shortest delay) is outside [1, ntotal = " +
-                          std::to_string(ntotal) + "]; ES is 1-based");
+  if (const std::string p = bounds::esProblem(es, ntotal); !p.empty()) {
+    throw InvalidArgument("AE reading: " + p);
   }
   if (!std::isfinite(aperture_mm) || aperture_mm <= 0) {
     throw InvalidArgument("probe: aperture_mm = " + detail::localisationNumberText(aperture_mm) +
@@ -60,12 +59,11 @@ inline double lateralPositionMm(int es, int ntotal, double aperture_mm) {
 
 /// Axial AE position z [mm] from the one-way time of flight (Eq. 2, corrected):
 ///     z = 1000 * dly_samples * sos_m_per_s / sampling_rate_hz.
-/// Throws InvalidArgument if dly_samples is negative or not finite, or the speed of sound or
-/// sampling rate is not finite and positive.
+/// Throws InvalidArgument if dly_samples is outside [0, bounds::kMaxDelaySamples], or the speed
+/// of sound or sampling rate is not finite and positive.
 inline double axialPositionMm(double dly_samples, double sos_m_per_s, double sampling_rate_hz) {
-  if (!std::isfinite(dly_samples) || dly_samples < 0) {
-    throw InvalidArgument("AE reading: DLY = " + detail::localisationNumberText(dly_samples) +
-                          " (one-way time of flight [samples]) must be finite and >= 0");
+  if (const std::string p = bounds::delayProblem(dly_samples); !p.empty()) {
+    throw InvalidArgument("AE reading: " + p);
   }
   if (!std::isfinite(sos_m_per_s) || sos_m_per_s <= 0) {
     throw InvalidArgument("probe: sos_m_per_s = " + detail::localisationNumberText(sos_m_per_s) +

@@ -60,12 +60,21 @@ struct RosFrames {
   std::string child = "us_image";  ///< the ultrasound image frame
 };
 
+/// Empty when `name` is a valid frame name for tf2 and URDF, else why not (docs/formats.md
+/// "Exports"): the ROS graph-name characters (http://wiki.ros.org/Names): a letter first, then
+/// letters, digits, `_` and `/` as a namespace separator (not doubled, not last), and no leading
+/// `/` (tf2 refuses frame ids that start with one). These characters need no quoting in YAML
+/// and no escaping in XML, so a name cannot inject a key or an element.
+std::string rosFrameNameProblem(const std::string& name);
+
 /// YAML with the transform (metres, quaternion) and the static_transform_publisher arguments.
 std::string rosStaticTransformYaml(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
+/// InvalidArgument (rosFrameNameProblem) for an invalid frame name.
 /// X from that YAML (reads the translation and rotation keys written above).
 Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::string& source_name);
 
 /// A URDF `<joint type="fixed">` snippet (origin xyz [m], rpy [rad], URDF's fixed-axis X-Y-Z).
+/// InvalidArgument (rosFrameNameProblem) for an invalid frame name.
 std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
 /// X from that snippet.
 Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string& source_name);

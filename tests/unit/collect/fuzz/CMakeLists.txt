@@ -1,0 +1,15 @@
+# libFuzzer target for the journal parser (clang, -DAECAL_BUILD_FUZZERS=ON). journal.cpp is
+# compiled into the fuzzer so it gets the coverage instrumentation; it needs only core.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(WARNING "AECAL_BUILD_FUZZERS needs clang++; skipping fuzz_journal_parser")
+  return()
+endif()
+get_target_property(collect_dir aecal_collect SOURCE_DIR)
+aecal_fuzzer(NAME fuzz_journal_parser
+  SOURCES fuzz_journal_parser.cpp ${collect_dir}/src/journal.cpp
+  LIBS aecal::core nlohmann_json::nlohmann_json fmt::fmt
+  CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus MAX_LEN 1048576)
+if(TARGET fuzz_journal_parser)
+  target_include_directories(fuzz_journal_parser PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+    ${collect_dir}/include)
+endif()
