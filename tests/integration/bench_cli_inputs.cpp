@@ -328,7 +328,10 @@ TEST_CASE("a result with a NaN residual, a huge scale or negative iterations is 
   }
 }
 
-TEST_CASE("journal errors name the journal, the line and what to do", "[cli][inputs]") {
+TEST_CASE("a journal context member of the wrong type names the journal, not a JSON error",
+          "[cli][inputs]") {
+  // A context that is not an object and a bad label: bench_cli_outputs.cpp ("journal errors
+  // name the file, the line and what to do"). Here: members aecal reads back on --resume.
   Scratch dir;
   const fs::path j = journal(dir.path);
   std::vector<std::string> lines;
@@ -336,61 +339,25 @@ TEST_CASE("journal errors name the journal, the line and what to do", "[cli][inp
     std::ifstream in(j);
     for (std::string l; std::getline(in, l);) lines.push_back(l);
   }
-  const auto rewrite = [&](const nlohmann::json& header) {
-    std::string text = header.dump() + "\n";
+  const nlohmann::json header = nlohmann::json::parse(lines.at(0));
+  for (const nlohmann::json& context :
+       {nlohmann::json({{"world", 5}}), nlohmann::json({{"world", "hardware"}, {"robot", 5}}),
+        nlohmann::json({{"adaptive", 5}}),
+        nlohmann::json({{"world", "sim"}, {"sim_config", {{"seed", "x"}}}})}) {
+    INFO(context.dump());
+    nlohmann::json h = header;
+    h["context"] = context;
+    std::string text = h.dump() + "\n";
     for (std::size_t k = 1; k < lines.size(); ++k) text += lines[k] + "\n";
     write(j, text);
-  };
-  const nlohmann::json header = nlohmann::json::parse(lines.at(0));
-  SECTION("a context that is not what aecal writes") {
-    for (const nlohmann::json& context :
-         {nlohmann::json(5), nlohmann::json({{"world", 5}}), nlohmann::json({{"adaptive", 5}}),
-          nlohmann::json({{"world", "sim"}, {"sim_config", {{"seed", "x"}}}})}) {
-      INFO(context.dump());
-      nlohmann::json h = header;
-      h["context"] = context;
-      rewrite(h);
-      const Run r = aecal({"collect", "--resume", j.string()});
-      INFO(r.err);
-      CHECK(r.status == 1);
-      CHECK(contains(r.err, j.string() + ":1"));
-      CHECK(contains(r.err, "context"));
-      CHECK_FALSE(contains(r.err, "internal error"));
-      CHECK_FALSE(contains(r.err, "json.exception"));
-    }
-  }
-  SECTION("a label with ';' in the header's protocol") {
-    nlohmann::json h = header;
-    h["protocol"]["targets"][0]["label"] = "a;b";
-    rewrite(h);
     const Run r = aecal({"collect", "--resume", j.string()});
     INFO(r.err);
     CHECK(r.status == 1);
     CHECK(contains(r.err, j.string() + ":1"));
-    CHECK(contains(r.err, "'a;b'"));
-    CHECK(contains(r.err, "restore it, or start a new collection"));
-  }
-  SECTION("a protocol label with ';' is refused before the run starts") {
-    nlohmann::json p = {{"name", "p"}, {"targets", nlohmann::json::array()}};
-    const nlohmann::json hp = header.at("protocol");
-    for (const auto& t : hp.at("targets")) {
-      const double k = 180.0 / 3.14159265358979323846;
-      p["targets"].push_back({{"rotation_deg",
-                               {t["rotation_rad"][0].get<double>() * k,
-                                t["rotation_rad"][1].get<double>() * k,
-                                t["rotation_rad"][2].get<double>() * k}},
-                              {"ae_xz_mm", t["ae_xz_mm"]},
-                              {"label", "a;b"}});
-    }
-    write(dir.path / "p.json", p.dump(1));
-    const Run r = aecal({"collect", "--sim", "-q", "--protocol", (dir.path / "p.json").string(),
-                         "--journal", (dir.path / "new.jsonl").string(), "-o",
-                         (dir.path / "o.json").string()});
-    INFO(r.err);
-    CHECK(r.status == 1);
-    CHECK(contains(r.err, "'a;b'"));
-    CHECK_FALSE(fs::exists(dir.path / "new.jsonl"));
-    CHECK_FALSE(fs::exists(dir.path / "o.json"));
+    CHECK(contains(r.err, "context"));
+    CHECK(contains(r.err, "start a new collection"));
+    CHECK_FALSE(contains(r.err, "internal error"));
+    CHECK_FALSE(contains(r.err, "json.exception"));
   }
 }
 
