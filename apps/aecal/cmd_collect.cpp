@@ -301,8 +301,7 @@ std::unique_ptr<CollectWorld> makeWorld(const CollectArgs& a,
   aecal::sim::SimConfig config;
   if (contents) {
     if (contents->context.contains("sim_config"))
-      config = aecal::cli::simConfigFromJournal(contents->context.at("sim_config"),
-                                                  a.resume);
+      config = aecal::cli::simConfigFromJournal(contents->context.at("sim_config"), a.resume);
   } else {
     if (!a.sim_config.empty()) config = aecal::cli::readSimConfigFile(a.sim_config, "--sim CONFIG");
     if (a.seed) config.seed = *a.seed;

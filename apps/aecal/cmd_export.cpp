@@ -77,10 +77,11 @@ aecal::io::PlusImageGeometry plusGeometry(const ExportArgs& a, const aecal::Cali
 
 void runExport(const ExportArgs& a) {
   // Frame names first: nothing is read or written for a name tf2 or a URDF cannot hold.
-  for (const auto& [option, name] : {std::pair{"--parent", &a.parent}, std::pair{"--child", &a.child}})
+  for (const auto& [option, name] :
+       {std::pair{"--parent", &a.parent}, std::pair{"--child", &a.child}})
     if (const std::string p = aecal::io::rosFrameNameProblem(*name); !p.empty())
-      throw aecal::InvalidArgument(fmt::format("{}: frame name {} (docs/formats.md \"Exports\")",
-                                               option, p));
+      throw aecal::InvalidArgument(
+          fmt::format("{}: frame name {} (docs/formats.md \"Exports\")", option, p));
   const bool to_stdout = a.output.empty() || aecal::io::isStandardOutput(a.output);
   aecal::io::CommandFiles files;  // never the result itself (docs/cli.md "Output files")
   files.input(a.result, "the result (RESULT)");

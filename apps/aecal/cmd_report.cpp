@@ -49,10 +49,11 @@ std::optional<aecal::Dataset> readRecordedDataset(const fs::path& path, std::str
   try {
     return aecal::io::readDataset(path);
   } catch (const aecal::ParseError& e) {
-    *why = fmt::format("is not an aecal data set (the reader stopped at {}{}{}; its contents are "
-                       "not shown)",
-                       e.file(), e.line() ? ":" + std::to_string(e.line()) : std::string(),
-                       e.column() ? ":" + std::to_string(e.column()) : std::string());
+    *why = fmt::format(
+        "is not an aecal data set (the reader stopped at {}{}{}; its contents are "
+        "not shown)",
+        e.file(), e.line() ? ":" + std::to_string(e.line()) : std::string(),
+        e.column() ? ":" + std::to_string(e.column()) : std::string());
   } catch (const aecal::IoError& e) {  // the input policy's message names the path only
     *why = fmt::format("cannot be read ({})", e.what());
   } catch (const aecal::InvalidArgument& e) {  // e.g. not .csv / .json

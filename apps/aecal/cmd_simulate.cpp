@@ -57,7 +57,9 @@ std::string fmtVector(const Eigen::Vector3d& v) {
 }
 
 void runSimulate(const SimulateArgs& a, const std::string& command_line) {
-  aecal::sim::SimConfig config = a.config.empty() ? aecal::sim::SimConfig{} : aecal::cli::readSimConfigFile(a.config, "--config");
+  aecal::sim::SimConfig config = a.config.empty()
+                                     ? aecal::sim::SimConfig{}
+                                     : aecal::cli::readSimConfigFile(a.config, "--config");
   if (a.seed) config.seed = *a.seed;
   if (a.print_config) {
     fmt::print("{}\n", nlohmann::json(config).dump(2));

@@ -113,10 +113,11 @@ TEST_CASE("every JSON reader refuses nesting 200000 deep at its line and column,
       {"sidecar", {"solve", (dir.path / "d.csv").string()}},
       {"result", {"export", f, "--format", "tfm"}},
       {"result (report)", {"report", f, "-o", (dir.path / "r.html").string()}},
-      {"protocol", {"collect", "--sim", "-q", "--protocol", f, "-o",
-                    (dir.path / "o.json").string()}},
-      {"teach", {"collect", "--sim", "-q", "--protocol", "quick", "--teach", f, "-o",
-                 (dir.path / "o.json").string()}},
+      {"protocol",
+       {"collect", "--sim", "-q", "--protocol", f, "-o", (dir.path / "o.json").string()}},
+      {"teach",
+       {"collect", "--sim", "-q", "--protocol", "quick", "--teach", f, "-o",
+        (dir.path / "o.json").string()}},
       {"journal", {"collect", "--resume", (dir.path / "j.jsonl").string()}},
   };
   for (const Case& c : cases) {
@@ -183,8 +184,8 @@ TEST_CASE("repeated JSON keys are refused in the result, the data set and the jo
     CHECK(r.out.empty());
   }
   SECTION("a data set with a key given twice (also when spelled with an escape)") {
-    const Run c = aecal({"simulate", "--protocol", "quick", "--seed", "3", "-o",
-                         (dir.path / "d.json").string()});
+    const Run c = aecal(
+        {"simulate", "--protocol", "quick", "--seed", "3", "-o", (dir.path / "d.json").string()});
     REQUIRE(c.status == 0);
     std::string text = slurp(dir.path / "d.json");
     const std::size_t at = text.find("\"unit\"");
@@ -321,8 +322,8 @@ TEST_CASE("a result with a NaN residual, a huge scale or negative iterations is 
     CHECK(e.status == 1);
     CHECK(contains(e.err, c.expect));
     CHECK_FALSE(contains(e.out, "nan"));
-    const Run r = aecal({"report", (dir.path / "bad.json").string(), "-o",
-                         (dir.path / "bad.html").string()});
+    const Run r =
+        aecal({"report", (dir.path / "bad.json").string(), "-o", (dir.path / "bad.html").string()});
     CHECK(r.status == 1);
     CHECK_FALSE(fs::exists(dir.path / "bad.html"));
   }
@@ -399,8 +400,8 @@ TEST_CASE("aecal report does not echo a file the result names that is not a data
     write(dir.path / "secret.meta.json", "{\"TOPSECRET-sidecar\": 1}\n");
     j["provenance"]["data"] = (dir.path / "secret.csv").string();
     write(dir.path / "crafted.json", j.dump(2));
-    const Run r = aecal({"report", (dir.path / "crafted.json").string(), "-o",
-                         (dir.path / "r.html").string()});
+    const Run r = aecal(
+        {"report", (dir.path / "crafted.json").string(), "-o", (dir.path / "r.html").string()});
     INFO(r.err);
     CHECK(r.status == 0);
     CHECK(contains(r.err, "is not an aecal data set"));
@@ -412,8 +413,8 @@ TEST_CASE("aecal report does not echo a file the result names that is not a data
     REQUIRE(::mkfifo((dir.path / "pipe.meta.json").c_str(), 0600) == 0);
     j["provenance"]["data"] = (dir.path / "pipe.csv").string();
     write(dir.path / "crafted.json", j.dump(2));
-    const Run r = aecal({"report", (dir.path / "crafted.json").string(), "-o",
-                         (dir.path / "r.html").string()});
+    const Run r = aecal(
+        {"report", (dir.path / "crafted.json").string(), "-o", (dir.path / "r.html").string()});
     INFO(r.err);
     CHECK(r.status == 0);
     CHECK(contains(r.err, "it is a FIFO (named pipe), not a regular file"));

@@ -52,8 +52,9 @@ struct Run {
 /// Runs `argv` with stdout and stderr kept apart (through files); stdin /dev/null.
 inline Run spawn(std::vector<std::string> argv) {
   static int counter = 0;
-  const std::filesystem::path base = std::filesystem::temp_directory_path() / ("aecal_cli_run_" + std::to_string(::getpid()) +
-                                                     "_" + std::to_string(++counter));
+  const std::filesystem::path base =
+      std::filesystem::temp_directory_path() /
+      ("aecal_cli_run_" + std::to_string(::getpid()) + "_" + std::to_string(++counter));
   const std::string out = base.string() + ".out", err = base.string() + ".err";
   std::vector<char*> cargv;
   for (auto& a : argv) cargv.push_back(a.data());

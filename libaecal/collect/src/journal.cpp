@@ -61,8 +61,8 @@ AeReading readingFromJson(const json& j) {
   r.t_s = j.at("t_s").get<double>();
   // The readers' ranges (aecal/core/bounds.hpp): a journal is a data set in the making.
   for (const std::string& p :
-       {bounds::ntotalProblem(r.ntotal), bounds::esProblem(r.es, r.ntotal),
-        bounds::tcProblem(r.tc), bounds::delayProblem(r.dly_samples), bounds::timeProblem(r.t_s)})
+       {bounds::ntotalProblem(r.ntotal), bounds::esProblem(r.es, r.ntotal), bounds::tcProblem(r.tc),
+        bounds::delayProblem(r.dly_samples), bounds::timeProblem(r.t_s)})
     if (!p.empty()) throw InvalidArgument("reading: " + p);
   return r;
 }

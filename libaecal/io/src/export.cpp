@@ -212,9 +212,10 @@ std::string rosFrameNameProblem(const std::string& name) {
   for (std::size_t i = 0; i < name.size(); ++i) {
     const char ch = name[i];
     if (!(letter(ch) || (ch >= '0' && ch <= '9') || ch == '_' || ch == '/'))
-      return fmt::format("{} has a character that is not allowed at position {} (frame names "
-                         "use letters, digits, '_' and '/')",
-                         shown(), i + 1);
+      return fmt::format(
+          "{} has a character that is not allowed at position {} (frame names "
+          "use letters, digits, '_' and '/')",
+          shown(), i + 1);
     if (ch == '/' && (i + 1 == name.size() || name[i + 1] == '/'))
       return shown() + " has an empty namespace part ('//' or a trailing '/')";
   }

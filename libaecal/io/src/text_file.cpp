@@ -75,8 +75,8 @@ void requireFinite(double v, std::size_t i, const char* field) {
 /// What the readers would refuse is not written (aecal/core/bounds.hpp).
 void requireBound(const std::string& problem, std::size_t i, const char* field) {
   if (!problem.empty()) {
-    throw InvalidArgument(fmt::format("observation {}: {}: {}; it cannot be written", i, field,
-                                      problem));
+    throw InvalidArgument(
+        fmt::format("observation {}: {}: {}; it cannot be written", i, field, problem));
   }
 }
 }  // namespace

@@ -38,8 +38,7 @@ TEST_CASE("journal fuzz properties hold on the seeds and all their prefixes", "[
 TEST_CASE("journal fuzz seeds: a good one parses, a damaged one fails at its line",
           "[collect][fuzz]") {
   const auto read = [](const char* name) {
-    std::ifstream in(std::filesystem::path(AECAL_JOURNAL_FUZZ_CORPUS_DIR) / name,
-                     std::ios::binary);
+    std::ifstream in(std::filesystem::path(AECAL_JOURNAL_FUZZ_CORPUS_DIR) / name, std::ios::binary);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   };
   const std::string good = read("journal_complete");

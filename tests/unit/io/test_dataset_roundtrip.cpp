@@ -57,14 +57,8 @@ Dataset richDataset(std::uint64_t seed, PointUnit unit) {
   // Awkward values within the bounds (docs/formats.md "Bounds": |p| <= 1e6 mm, |t| <= 1e10 s),
   // in p.x (free) and time (free): subnormals, the smallest normal, the bound itself and the
   // double just below it (17 significant digits to write).
-  const double specials[] = {-0.0,
-                             0.1,
-                             1.0 / 3.0,
-                             5e-324,
-                             2.2250738585072014e-308,
-                             999999.99999999988,
-                             -1e-300,
-                             1e6};
+  const double specials[] = {
+      -0.0, 0.1, 1.0 / 3.0, 5e-324, 2.2250738585072014e-308, 999999.99999999988, -1e-300, 1e6};
   for (std::size_t k = 0; k < std::size(specials); ++k) {
     d.observations[k].p_image.x() = specials[k];
     d.observations[k + 10].time_s = specials[k];

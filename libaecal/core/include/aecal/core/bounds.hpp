@@ -50,8 +50,7 @@ inline std::string inRange(const char* name, double v, double lo, double hi, boo
   const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
   if (ok) return {};
   return std::string(name) + " = " + num(v) + " is outside " + range(lo, hi, lo_open) + " (" +
-         (lo_open && lo == 0 ? "a positive number: " : "") + why +
-         ", docs/formats.md \"Bounds\")";
+         (lo_open && lo == 0 ? "a positive number: " : "") + why + ", docs/formats.md \"Bounds\")";
 }
 }  // namespace detail
 
@@ -93,8 +92,7 @@ inline std::string samplingRateProblem(double hz) {
                          "receiver sampling rate in Hz");
 }
 inline std::string sosProblem(double m_per_s) {
-  return detail::inRange("sos_m_per_s", m_per_s, 0, kMaxSosMPerS, true,
-                         "speed of sound in m/s");
+  return detail::inRange("sos_m_per_s", m_per_s, 0, kMaxSosMPerS, true, "speed of sound in m/s");
 }
 inline std::string scaleProblem(double s) {
   return detail::inRange("scale", s, 0, kMaxScale, true, "mm per unit of p");

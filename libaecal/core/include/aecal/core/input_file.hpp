@@ -65,7 +65,8 @@ inline std::string notRegularAdvice(mode_t mode) {
   return "it is " + fileTypeName(mode) +
          ", not a regular file; aecal reads its inputs only from regular files (docs/cli.md "
          "\"Input files\")" +
-         (S_ISDIR(mode) ? ": give the path of a file inside it" : ": copy the data to a file first");
+         (S_ISDIR(mode) ? ": give the path of a file inside it"
+                        : ": copy the data to a file first");
 }
 
 }  // namespace detail
@@ -75,14 +76,12 @@ class InputFile {
  public:
   /// Opens `path` for reading; `what` names it in messages ("data set", "journal").
   /// IoError naming the path, what it really is and what to do.
-  InputFile(const std::filesystem::path& path, std::string_view what)
-      : path_(path), what_(what) {
+  InputFile(const std::filesystem::path& path, std::string_view what) : path_(path), what_(what) {
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) {
       const int err = errno;
-      detail::refuseInput(path, what,
-                          std::string(std::strerror(err)) +
-                              (err == ENOENT ? "; check the path" : ""));
+      detail::refuseInput(
+          path, what, std::string(std::strerror(err)) + (err == ENOENT ? "; check the path" : ""));
     }
     if (!S_ISREG(st.st_mode)) detail::refuseInput(path, what, detail::notRegularAdvice(st.st_mode));
     fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
