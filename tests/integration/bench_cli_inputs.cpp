@@ -300,6 +300,7 @@ TEST_CASE("a result with a NaN residual, a huge scale or negative iterations is 
   const fs::path result = solved(dir.path);
   const nlohmann::json good = readJson(result);
   REQUIRE(good.contains("residuals_mm"));
+  REQUIRE(good.contains("covariance_P_mm2"));
   struct Case {
     std::string pointer;
     nlohmann::json value;
@@ -310,6 +311,8 @@ TEST_CASE("a result with a NaN residual, a huge scale or negative iterations is 
       {"/scale_xz/0", 1e300, "at /scale_xz/0: scale = 1e+300 is outside"},
       {"/summary/iterations", -5, "at /summary/iterations: expected a count of iterations >= 0"},
       {"/P_base_mm/1", 1e308, "at /P_base_mm/1: length = 1e+308 is outside"},
+      {"/covariance_P_mm2/0/0", 1e300,
+       "at /covariance_P_mm2/0/0: covariance entry = 1e+300 is outside"},
   };
   for (const Case& c : cases) {
     INFO(c.pointer);

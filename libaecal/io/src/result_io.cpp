@@ -82,6 +82,10 @@ Eigen::Matrix<double, N, N> covarianceFromJson(const detail::JsonCursor& c) {
   const double scale = std::max(1.0, m.cwiseAbs().maxCoeff());
   if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
     c.fail("a covariance must be symmetric");
+  for (int i = 0; i < N; ++i)
+    for (int k = 0; k < N; ++k)
+      if (const std::string p = bounds::covarianceProblem(m(i, k)); !p.empty())
+        c.element(static_cast<std::size_t>(i)).element(static_cast<std::size_t>(k)).fail(p);
   for (int i = 0; i < N; ++i) {
     if (m(i, i) < 0) {
       c.element(static_cast<std::size_t>(i))
@@ -184,7 +188,7 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
   if (const auto v = c.optionalMember("covariance_P_mm2"))
     r.covariance_P = covarianceFromJson<3>(*v);
   if (const auto v = c.optionalMember("corner_sigma_mm")) {
-    const Eigen::Vector4d s = v->vector<4>();
+    const Eigen::Vector4d s = v->lengthsMm<4>();
     for (std::size_t i = 0; i < 4; ++i) {
       if (s(static_cast<Eigen::Index>(i)) < 0) v->element(i).expected("a sigma >= 0");
     }

@@ -32,6 +32,9 @@ inline constexpr double kMaxApertureMm = 1000;
 inline constexpr double kMaxDepthMm = 1e4;
 inline constexpr double kMaxSamplingRateHz = 1e10;
 inline constexpr double kMaxSosMPerS = 1e5;
+/// A covariance entry [mm^2, rad^2 or mm rad], |v| <= kMaxLengthMm^2: a 1-sigma of 1 km, so
+/// products with a Jacobian (corner uncertainty) stay finite.
+inline constexpr double kMaxCovariance = kMaxLengthMm * kMaxLengthMm;
 /// Image scale (mm per pixel or per mm) in (0, kMaxScale].
 inline constexpr double kMaxScale = 1e3;
 
@@ -93,6 +96,10 @@ inline std::string samplingRateProblem(double hz) {
 }
 inline std::string sosProblem(double m_per_s) {
   return detail::inRange("sos_m_per_s", m_per_s, 0, kMaxSosMPerS, true, "speed of sound in m/s");
+}
+inline std::string covarianceProblem(double v) {
+  return detail::inRange("covariance entry", v, -kMaxCovariance, kMaxCovariance, false,
+                         "a 1-sigma of at most 1 km");
 }
 inline std::string scaleProblem(double s) {
   return detail::inRange("scale", s, 0, kMaxScale, true, "mm per unit of p");
