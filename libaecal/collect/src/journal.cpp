@@ -458,7 +458,7 @@ JournalContents parseJournal(std::string_view text, const std::string& name) {
     checkJsonText(line, name, line_no);
     try {
       j = json::parse(line);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // a syntax error, or a number overflow (1e999)
       throw ParseError(name, line_no, 0,
                        std::string("not a JSON line (") + e.what() +
                            "); the journal is damaged: fix or remove this line");
