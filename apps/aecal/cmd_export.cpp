@@ -2,6 +2,7 @@
 // ROS). The result JSON stays the canonical record; each export is read back and compared with
 // X before the command reports success. Formats: aecal/io/export.hpp, docs/formats.md.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
@@ -30,6 +31,8 @@ struct ExportArgs {
 };
 
 void runExport(const ExportArgs& a) {
+  // Frame names first: nothing is read or written for a name tf2 or a URDF cannot hold.
+  aecal::io::checkRosFrames({a.parent, a.child});
   const bool to_stdout = a.output.empty() || aecal::io::isStandardOutput(a.output);
   aecal::io::CommandFiles files;  // never the result itself (docs/cli.md "Output files")
   files.input(a.result, "the result (RESULT)");
@@ -74,8 +77,7 @@ const bool registered = aecal::cli::registerCommand(
            "Example: aecal export result.json --format plus --spacing 0.1 --image-size 380,400 "
            "-o ImageToProbe.xml");
        cmd->add_option("result", args->result, "Result JSON written by 'aecal solve' or 'collect'")
-           ->required()
-           ->check(CLI::ExistingFile);
+           ->required();  // checked by the input policy (docs/cli.md "Input files"), exit 1
        cmd->add_option("--format,-f", args->format, "plus | tfm | ros | urdf")
            ->required()
            ->check(CLI::IsMember({"plus", "tfm", "ros", "urdf"}));

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <ctime>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
@@ -69,8 +70,18 @@ PlusImageGeometry plusGeometry(const ExportOptions& a, const CalibrationResult& 
 
 }  // namespace
 
+void checkRosFrames(const RosFrames& frames) {
+  for (const auto& [option, name] :
+       {std::pair{"--parent", &frames.parent}, std::pair{"--child", &frames.child}}) {
+    if (const std::string p = rosFrameNameProblem(*name); !p.empty()) {
+      throw InvalidArgument(fmt::format("{}: frame name {} (docs/formats.md \"Exports\")", option, p));
+    }
+  }
+}
+
 std::string exportCalibration(const CalibrationResult& r, const ExportOptions& a,
                               const std::string& result_name) {
+  checkRosFrames(a.frames);
   if (a.format != "plus" && a.format != "tfm" && a.format != "ros" && a.format != "urdf") {
     throw InvalidArgument("--format '" + a.format + "': not one of plus, tfm, ros, urdf");
   }
@@ -88,6 +99,12 @@ std::string exportCalibration(const CalibrationResult& r, const ExportOptions& a
         result_name, v.reasons.front()));
   }
   const Eigen::Isometry3d& X = r.tool_T_image;
+  // The reader bounds every number (docs/formats.md "Bounds"); what is derived from them must be
+  // finite too before anything is written.
+  if (!X.matrix().allFinite() || !std::isfinite(rmsMm(r.residuals_mm))) {
+    throw InvalidArgument(fmt::format(
+        "{}: X or the RMS residual is not finite; nothing was written (solve again)", result_name));
+  }
   const std::string source = "the " + a.format + " export of " + result_name;
   std::string text;
   Eigen::Isometry3d back;
