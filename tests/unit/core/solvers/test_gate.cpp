@@ -134,7 +134,10 @@ TEST_CASE("gate: implausible or non-positive scales are red, plausible ones pass
 
 TEST_CASE("gate: a reader's warning makes a usable result amber and is shown") {
   CalibrationResult r = solved(0.1, 0.001);
-  r.warnings.push_back("d.csv: 3 recorded rotations were projected");
+  // A named string, not a literal pushed in place: GCC 12 -O3 misreads the inlined copy of a
+  // short literal as out of bounds (-Warray-bounds false positive).
+  const std::string warning = "d.csv: 3 recorded rotations were projected";
+  r.warnings.assign(1, warning);
   const auto v = applyGate(r);
   CHECK(v.level == GateLevel::Marginal);
   CHECK(mentions(v, "3 recorded rotations were projected"));

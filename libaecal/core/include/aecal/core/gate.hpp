@@ -8,12 +8,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
 
+#include "aecal/core/observability.hpp"
 #include "aecal/core/result.hpp"
 
 namespace aecal {
@@ -52,15 +52,6 @@ struct GateVerdict {
   bool usable() const { return level != GateLevel::NotUsable; }
 };
 
-namespace gate_detail {
-/// Three significant digits: 0.81, 0.504, 21.8 (a bound and a value near it stay apart).
-inline std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
-  return b;
-}
-}  // namespace gate_detail
-
 /// Largest rotation 1-sigma of X [deg]: the square root of the largest eigenvalue of the
 /// rotation block (omega, rows 3-5) of covariance_X.
 inline double rotationSigmaDeg(const Eigen::Matrix<double, 6, 6>& covariance_X) {
@@ -74,7 +65,8 @@ inline double rotationSigmaDeg(const Eigen::Matrix<double, 6, 6>& covariance_X) 
 /// bound, or an estimated scale is implausible; amber when all pass but a sigma is above half
 /// its bound or the result carries a data warning; green otherwise.
 inline GateVerdict applyGate(const CalibrationResult& r) {
-  using gate_detail::num;
+  // Three significant digits: 0.81, 0.504, 21.8 (a bound and a value near it stay apart).
+  const auto num = [](double x) { return solver_detail::formatNumber(x); };
   GateVerdict v;
   v.criteria = r.gate;
   const GateCriteria& g = r.gate;
