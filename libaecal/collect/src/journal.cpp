@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -29,6 +31,23 @@ json vecToJson(const Eigen::VectorXd& v) {
   json a = json::array();
   for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
   return a;
+}
+
+/// An integer from a journal line: nlohmann's get<int>() on a float or a huge integer is
+/// undefined behaviour (found by fuzz_journal_parser), so the type and range are checked first.
+int toInt(const json& v) {
+  if (!v.is_number_integer() || v.get<std::int64_t>() < std::numeric_limits<int>::min() ||
+      v.get<std::int64_t>() > std::numeric_limits<int>::max())
+    throw InvalidArgument(fmt::format("expected an integer, found {}",
+                                      v.is_number() ? v.dump() : std::string(v.type_name())));
+  return static_cast<int>(v.get<std::int64_t>());
+}
+
+std::size_t toIndex(const json& v) {
+  if (!v.is_number_unsigned())
+    throw InvalidArgument(fmt::format("expected a non-negative integer, found {}",
+                                      v.is_number() ? v.dump() : std::string(v.type_name())));
+  return v.get<std::size_t>();
 }
 
 template <int N>
@@ -54,10 +73,10 @@ json readingToJson(const AeReading& r) {
 
 AeReading readingFromJson(const json& j) {
   AeReading r;
-  r.ntotal = j.at("ntotal").get<int>();
+  r.ntotal = toInt(j.at("ntotal"));
   r.dly_samples = j.at("dly_samples").get<double>();
-  r.es = j.at("es").get<int>();
-  r.tc = j.at("tc").get<int>();
+  r.es = toInt(j.at("es"));
+  r.tc = toInt(j.at("tc"));
   r.t_s = j.at("t_s").get<double>();
   // The readers' ranges (aecal/core/bounds.hpp): a journal is a data set in the making.
   for (const std::string& p :
@@ -100,7 +119,7 @@ json probeToJson(const ProbeGeometry& g) {
 
 ProbeGeometry probeFromJson(const json& j) {
   ProbeGeometry g;
-  g.element_count = j.at("element_count").get<int>();
+  g.element_count = toInt(j.at("element_count"));
   g.aperture_mm = j.at("aperture_mm").get<double>();
   g.sampling_rate_hz = j.at("sampling_rate_hz").get<double>();
   g.sos_m_per_s = j.at("sos_m_per_s").get<double>();
@@ -152,7 +171,7 @@ json observationToJson(const JournalObservation& o, const char* type) {
 
 JournalObservation observationFromJson(const json& j) {
   JournalObservation o;
-  o.target = j.at("target").get<int>();
+  o.target = toInt(j.at("target"));
   Observation& ob = o.observation;
   ob.base_T_tool = poseFromJson(j.at("base_T_tool"), "base_T_tool");
   ob.p_image = vecFromJson<3>(j.at("p_image"), "p_image");
@@ -167,12 +186,12 @@ JournalObservation observationFromJson(const json& j) {
   }
   ob.tags = j.at("tags").get<std::vector<std::string>>();
   for (const auto& s : j.at("tc_profile"))
-    ob.tc_profile.push_back(TcSample{s.at(0).get<double>(), s.at(1).get<int>()});
+    ob.tc_profile.push_back(TcSample{s.at(0).get<double>(), toInt(s.at(1))});
   if (j.contains("reading")) ob.reading = readingFromJson(j.at("reading"));
   const json& c = j.at("search");
   o.cost.strategy = c.at("strategy").get<std::string>();
-  o.cost.moves = c.at("moves").get<int>();
-  o.cost.reads = c.at("reads").get<int>();
+  o.cost.moves = toInt(c.at("moves"));
+  o.cost.reads = toInt(c.at("reads"));
   o.cost.duration_s = c.at("duration_s").get<double>();
   o.cost.approach_s = c.at("approach_s").get<double>();
   o.cost.fitted_sigma_mm = c.value("fitted_sigma_mm", 0.0);
@@ -468,9 +487,9 @@ JournalContents parseJournal(std::string_view text, const std::string& name) {
       if (line_no == 1) {
         if (type != "header" || j.value("format", "") != "aecal-journal")
           throw InvalidArgument("the first line is not an aecal-journal header");
-        if (j.at("version").get<int>() > kJournalVersion)
+        if (toInt(j.at("version")) > kJournalVersion)
           throw InvalidArgument(fmt::format("journal version {} is newer than this aecal ({})",
-                                            j.at("version").get<int>(), kJournalVersion));
+                                            toInt(j.at("version")), kJournalVersion));
         c.header = j;
         c.protocol = protocolFromJsonRad(j.at("protocol"));
         c.teach = teachFromJson(j.at("teach"));
@@ -500,7 +519,7 @@ JournalContents parseJournal(std::string_view text, const std::string& name) {
           throw InvalidArgument(fmt::format("target {} is recorded twice", o.target));
         c.observations.push_back(std::move(o));
       } else if (type == "target") {
-        const std::size_t index = j.at("index").get<std::size_t>();
+        const std::size_t index = toIndex(j.at("index"));
         if (index != c.protocol.targets.size())
           throw InvalidArgument(fmt::format("target index {} out of order (expected {})", index,
                                             c.protocol.targets.size()));
@@ -511,7 +530,7 @@ JournalContents parseJournal(std::string_view text, const std::string& name) {
         checkLabel(pt.label, fmt::format("target {}", index + 1));
         c.protocol.targets.push_back(pt);
       } else if (type == "undo") {
-        const int target = j.at("target").get<int>();
+        const int target = toInt(j.at("target"));
         const auto it =
             std::find_if(c.observations.begin(), c.observations.end(),
                          [&](const JournalObservation& o) { return o.target == target; });
@@ -519,7 +538,7 @@ JournalContents parseJournal(std::string_view text, const std::string& name) {
           throw InvalidArgument(fmt::format("undo of target {}, which has no observation", target));
         c.observations.erase(it);
       } else if (type == "skip") {
-        const int target = j.at("target").get<int>();
+        const int target = toInt(j.at("target"));
         if (target < 0 || target >= static_cast<int>(c.protocol.targets.size()))
           throw InvalidArgument(
               fmt::format("skip of target {}, which is not in the protocol", target));
