@@ -176,15 +176,15 @@ ojson resultToOrderedJson(const CalibrationResult& r) {
                         {"resolved", n.resolved}};
   }
   if (r.scale_test && r.scale_test->tested) {
-    const ScaleTestReport& t = *r.scale_test;
-    j["scale_test"] = {{"scale", vec(t.scale)},
-                       {"sigma", vec(t.sigma)},
-                       {"z", vec(t.z)},
-                       {"statistic", detail::numberToJson(t.statistic)},
-                       {"p_value", detail::numberToJson(t.p_value)},
-                       {"significant", t.significant},
-                       {"implied_sos_m_per_s", detail::numberToJson(t.implied_sos_m_per_s)},
-                       {"message", t.message}};
+    const ScaleTestReport& st = *r.scale_test;
+    j["scale_test"] = {{"scale", vec(st.scale)},
+                       {"sigma", vec(st.sigma)},
+                       {"z", vec(st.z)},
+                       {"statistic", detail::numberToJson(st.statistic)},
+                       {"p_value", detail::numberToJson(st.p_value)},
+                       {"significant", st.significant},
+                       {"implied_sos_m_per_s", detail::numberToJson(st.implied_sos_m_per_s)},
+                       {"message", st.message}};
   }
   return j;
 }
