@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -45,6 +46,7 @@
 #endif
 #if __has_include("aecal/igtl/live_view.hpp")
 #include "aecal/igtl/live_view.hpp"
+#include "aecal/igtl/pace.hpp"
 #define AECAL_COLLECT_CLI_IGTL 1
 #endif
 #include "collect_files.hpp"
@@ -83,6 +85,8 @@ struct CollectArgs {
   std::optional<std::size_t> budget;      ///< adaptive protocol: most observations
   std::optional<int> igtl_port;           ///< OpenIGTLink live view
   std::string igtl_host = "127.0.0.1";
+  double igtl_rate_hz = 30.0;  ///< most messages per second per device
+  std::string pace;            ///< --pace real|N: simulated runs at (N x) real time
   std::vector<int> skip_targets;  ///< --resume: targets to give up on (1-based)
   bool baud_given = false;        ///< --baud on this command line (else the journal's)
   aecal::GateCriteria gate;       ///< the quality gate's bounds (gate_cli.hpp)
@@ -197,27 +201,69 @@ void planAdaptive(const CollectArgs& a, PreparedRun& r) {
                                  {"budget", ao.budget}};
 }
 
-/// The optional OpenIGTLink live view (--igtl-port): a server on 127.0.0.1 and the robot as
-/// the engine sees it, publishing every pose it reads and every goal it sends.
+/// --pace real|N as a speed-up over real time (1 for "real"); nullopt when not given.
+std::optional<double> paceSpeed(const std::string& pace) {
+  if (pace.empty()) return std::nullopt;
+  if (pace == "real") return 1.0;
+  double n = 0;
+  std::size_t used = 0;
+  try {
+    n = std::stod(pace, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != pace.size() || !(n > 0) || !(n < 1e12))
+    throw aecal::InvalidArgument(fmt::format(
+        "--pace '{}': give real (real time) or N > 0, a speed-up (e.g. 10: ten times real time)",
+        pace));
+  return n;
+}
+
+/// The devices the engine sees: the world's, held back to the simulated clock (--pace) and
+/// published to the OpenIGTLink live view (--igtl-port) when asked for. The same calls reach
+/// the world's devices in the same order either way (a simulated run is bit-identical).
 class LiveView {
  public:
-  LiveView(const CollectArgs& a, aecal::Robot& robot) : robot_(&robot) {
-    if (!a.igtl_port) return;
+  LiveView(const CollectArgs& a, CollectWorld& w) : robot_(&w.robot()), ae_(&w.ae()) {
+    const std::optional<double> speed = paceSpeed(a.pace);
+    if (speed && !w.simWorld())
+      throw aecal::InvalidArgument(
+          "--pace belongs to the simulator (--sim): real hardware runs in real time");
+    if (!a.igtl_port) {
+      if (speed)
+        throw aecal::InvalidArgument(
+            "--pace slows a simulated run down for the live view: give --igtl-port too");
+      return;
+    }
+    if (!(a.igtl_rate_hz > 0) || !std::isfinite(a.igtl_rate_hz))
+      throw aecal::InvalidArgument(fmt::format(
+          "--igtl-rate {}: give the most messages per second per device, a number > 0 "
+          "(default 30)",
+          a.igtl_rate_hz));
 #ifdef AECAL_COLLECT_CLI_IGTL
+    if (speed) {
+      pacer_.emplace(w.clock(), *speed);
+      paced_robot_.emplace(*robot_, *pacer_);
+      paced_ae_.emplace(*ae_, *pacer_);
+      robot_ = &*paced_robot_;
+      ae_ = &*paced_ae_;
+    }
     aecal::igtl::LiveViewOptions o;
     o.host = a.igtl_host;
     o.port = *a.igtl_port;
-    if (const auto w = aecal::nonLoopbackWarning("--igtl-host", o.host, "the live view"))
-      fmt::print(stderr, "aecal collect: {}\n", *w);
+    o.max_rate_hz = a.igtl_rate_hz;
+    if (const auto warn = aecal::nonLoopbackWarning("--igtl-host", o.host, "the live view"))
+      fmt::print(stderr, "aecal collect: {}\n", *warn);
     server_ = std::make_unique<aecal::igtl::LiveViewServer>(o);
-    publishing_ = std::make_unique<aecal::igtl::PublishingRobot>(robot, *server_);
+    publishing_ = std::make_unique<aecal::igtl::PublishingRobot>(*robot_, *server_);
     robot_ = publishing_.get();
     if (!a.quiet)
       fmt::print(stderr,
                  "aecal collect: OpenIGTLink live view on {}:{} (ToolToBase, ImageToTool, "
-                 "AeToBase, AePoint, GoalToBase); in 3D Slicer: OpenIGTLinkIF, client, this "
-                 "host and port\n",
-                 o.host, server_->port());
+                 "AeToBase, AePoint, GoalToBase; at most {:g} messages/s per device{}); in 3D "
+                 "Slicer: OpenIGTLinkIF, client, this host and port\n",
+                 o.host, server_->port(), o.max_rate_hz,
+                 speed ? fmt::format(", paced at {:g} x real time", *speed) : std::string());
 #else
     throw aecal::InvalidArgument(
         "--igtl-port: this aecal was built without OpenIGTLink; install libopenigtlink-dev "
@@ -226,7 +272,9 @@ class LiveView {
   }
   /// The robot to hand to the engine.
   aecal::Robot& robot() { return *robot_; }
-  /// The current estimate of X and of the AE position.
+  /// The AE board to hand to the engine.
+  aecal::AeSensor& ae() { return *ae_; }
+  /// An estimate of X (the teach estimate, the online one, the solved one) and of the AE.
   void publishEstimate([[maybe_unused]] const Eigen::Isometry3d& tool_T_image,
                        [[maybe_unused]] const std::optional<Eigen::Vector3d>& P_base) {
 #ifdef AECAL_COLLECT_CLI_IGTL
@@ -238,7 +286,11 @@ class LiveView {
 
  private:
   aecal::Robot* robot_;
+  aecal::AeSensor* ae_;
 #ifdef AECAL_COLLECT_CLI_IGTL
+  std::optional<aecal::igtl::Pacer> pacer_;
+  std::optional<aecal::igtl::PacedRobot> paced_robot_;
+  std::optional<aecal::igtl::PacedAe> paced_ae_;
   std::unique_ptr<aecal::igtl::LiveViewServer> server_;
   std::unique_ptr<aecal::igtl::PublishingRobot> publishing_;
 #endif
@@ -437,7 +489,7 @@ PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
 }
 
 /// The automatic collection; returns the Clock time it took [s]. Throws cli::Exit on a pause.
-double runAutomatic(const CollectArgs& a, PreparedRun& r) {
+double runAutomatic(const CollectArgs& a, PreparedRun& r, LiveView& view) {
   namespace collect = aecal::collect;
   CollectWorld& w = *r.world;
   nlohmann::json context = w.context();
@@ -448,12 +500,11 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
                                                   r.opt.strategy, context);
   for (const int k : r.new_skips)
     journal.writeSkip(k, "given up on with --skip-target", w.clock().nowS());
-  LiveView view(a, w.robot());
   std::unique_ptr<collect::Collector> collector =
-      r.contents ? std::make_unique<collect::Collector>(view.robot(), w.ae(), w.clock(),
+      r.contents ? std::make_unique<collect::Collector>(view.robot(), view.ae(), w.clock(),
                                                         *r.contents, r.opt, journal)
-                 : std::make_unique<collect::Collector>(view.robot(), w.ae(), w.clock(), r.protocol,
-                                                        r.teach, r.opt, journal);
+                 : std::make_unique<collect::Collector>(view.robot(), view.ae(), w.clock(),
+                                                        r.protocol, r.teach, r.opt, journal);
   view.publishEstimate(collector->planningToolTImage(), std::nullopt);
   for (const auto& warning : collector->teachEstimate().warnings)
     fmt::print(stderr, "aecal: warning: taught frame: {}\n", warning);
@@ -505,7 +556,7 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r) {
 
 /// Manual mode: the user places the arm (pendant, freedrive; jog keys on the simulator) and
 /// records observations; returns the Clock time it took [s]. Throws cli::Exit on Ctrl-C.
-double runManual(const CollectArgs& a, PreparedRun& r) {
+double runManual(const CollectArgs& a, PreparedRun& r, LiveView& view) {
   namespace collect = aecal::collect;
   CollectWorld& w = *r.world;
   collect::JournalWriter journal =
@@ -520,7 +571,7 @@ double runManual(const CollectArgs& a, PreparedRun& r) {
   // jog axes a little).
   const Eigen::Isometry3d X = mo.allow_jog ? collect::estimateFromTeach(r.teach).tool_T_image
                                            : Eigen::Isometry3d::Identity();
-  collect::ManualSession session(w.robot(), w.ae(), w.clock(), mo, journal, X,
+  collect::ManualSession session(view.robot(), view.ae(), w.clock(), mo, journal, X,
                                  r.contents ? &*r.contents : nullptr);
   if (!a.quiet)
     fmt::print(stderr, "aecal collect --manual: {} {}, {} observations so far, journal {}\n",
@@ -551,7 +602,7 @@ double runManual(const CollectArgs& a, PreparedRun& r) {
 
 /// The end of every run (automatic or manual): the data set rebuilt from the journal, solved
 /// with the default pipeline, evaluated (against the truth on the simulator), written.
-void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
+void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s, LiveView& view) {
   namespace collect = aecal::collect;
   const CollectWorld& w = *r.world;
   const std::optional<aecal::GroundTruth> truth = w.truth();
@@ -574,6 +625,8 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
                result.observability.verdict);
     throw aecal::cli::Exit{aecal::cli::kUnobservable};
   }
+  // The live view ends on the solved X and P (the server sends them before it closes).
+  view.publishEstimate(result.tool_T_image, result.P_base);
   const Eigen::Vector3d rp = aecal::reconstructionPrecisionMm(dataset.observations, result);
   int moves = 0, reads = 0;
   double search_s = 0, approach_s = 0;
@@ -644,11 +697,14 @@ void finishRun(const CollectArgs& a, const PreparedRun& r, double run_s) {
 
 void runCollect(const CollectArgs& a, bool sim_requested) {
   PreparedRun r = prepareRun(a, sim_requested);
+  if (r.manual && !a.pace.empty())
+    throw aecal::InvalidArgument("--pace does not apply to --manual: you set the pace");
+  LiveView view(a, *r.world);
   // A complete journal is not opened for writing: nothing is appended to it.
   const double run_s = r.contents && r.contents->ended ? 0.0
-                       : r.manual                      ? runManual(a, r)
-                                                       : runAutomatic(a, r);
-  finishRun(a, r, run_s);
+                       : r.manual                      ? runManual(a, r, view)
+                                                       : runAutomatic(a, r, view);
+  finishRun(a, r, run_s, view);
 }
 
 std::string footer() {
@@ -706,6 +762,16 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
                        "0 picks a free one): the live pose, the current X and the AE");
        sub->add_option("--igtl-host", a->igtl_host, "Address the live view listens on")
            ->capture_default_str();
+       sub->add_option("--igtl-rate", a->igtl_rate_hz,
+                       "Live view: most messages per second per device [Hz]; faster updates (a "
+                       "500 Hz pose stream) are coalesced, always ending on the latest value")
+           ->type_name("HZ")
+           ->capture_default_str();
+       sub->add_option("--pace", a->pace,
+                       "Simulator with --igtl-port: run at real time ('real') or N times it on "
+                       "the simulated clock, so a viewer sees the probe move (default: as fast "
+                       "as the computer can, a fraction of a second)")
+           ->type_name("real|N");
        sub->add_option("--strategy", a->strategy,
                        "Mid-plane search: fast (default: Gaussian beam fit) or paper (the "
                        "paper's halving steps)")

@@ -40,6 +40,7 @@ struct Device {
   double stamp_s = 0;  // wall time of the publish call [s since the Unix epoch]
   bool has_value = false;
   bool dirty = false;
+  std::uint64_t version = 0;  // publish calls accepted for this device
 };
 
 enum DeviceIndex : std::size_t { kToolToBase, kImageToTool, kAe, kAePoint, kGoal, kDevices };
@@ -128,6 +129,11 @@ struct Core {
   int bound_port = 0;
   std::chrono::steady_clock::duration period;
 
+  /// Longest the destructor waits for the last values to reach the clients (shutdown flush).
+  static constexpr std::chrono::milliseconds kDrainTimeout{2000};
+  asio::steady_timer drain_deadline{io};
+  bool stopping = false;  // server thread only: the destructor's flush has run
+
   mutable std::mutex m;  // guards everything below
   std::array<Device, kDevices> devices;
   std::set<std::shared_ptr<Client>> clients;
@@ -148,8 +154,11 @@ struct Core {
 
   void listen();
   void accept();
+  void adopt(tcp::socket socket);
   void armFlush();
   void flush();
+  void shutdown();
+  void stopIfDrained();
   void publish(std::size_t index, const Eigen::Matrix4d& value) noexcept;
   void countError() noexcept {
     std::lock_guard lk(m);
@@ -163,6 +172,9 @@ struct Client : std::enable_shared_from_this<Client> {
   Core& srv;
   tcp::socket socket;
   std::deque<Message> outq;
+  /// The version of each device last queued to this client: a value is sent once, so a client
+  /// that connects between a publish and the next flush does not receive it twice.
+  std::array<std::uint64_t, kDevices> queued_version{};
   std::array<std::uint8_t, 1024> rx{};
   bool writing = false;
   bool closed = false;
@@ -195,7 +207,11 @@ struct Client : std::enable_shared_from_this<Client> {
                           ++self->srv.stats.messages_sent;
                         }
                         self->outq.pop_front();
-                        if (!self->outq.empty()) self->write();
+                        if (!self->outq.empty()) {
+                          self->write();
+                        } else if (self->srv.stopping) {
+                          self->close(false, true);  // shutdown flush delivered: hang up
+                        }
                       });
   }
 
@@ -210,20 +226,24 @@ struct Client : std::enable_shared_from_this<Client> {
                            });
   }
 
-  /// `by_client`: the client ended the stream; otherwise the server dropped it.
-  void close(bool by_client) {
+  /// `by_client`: the client ended the stream; otherwise the server dropped it, or, with
+  /// `on_shutdown`, closed it at the end (not counted as a drop).
+  void close(bool by_client, bool on_shutdown = false) {
     if (closed) return;
     closed = true;
     if (!writing) outq.clear();  // else the write in flight still reads outq.front()
     asio::error_code ignored;
     socket.shutdown(tcp::socket::shutdown_both, ignored);
     socket.close(ignored);
-    std::lock_guard lk(srv.m);
-    if (by_client)
-      ++srv.stats.clients_closed;
-    else
-      ++srv.stats.clients_dropped;
-    srv.clients.erase(shared_from_this());
+    {
+      std::lock_guard lk(srv.m);
+      if (by_client)
+        ++srv.stats.clients_closed;
+      else if (!on_shutdown)
+        ++srv.stats.clients_dropped;
+      srv.clients.erase(shared_from_this());
+    }
+    if (srv.stopping) srv.stopIfDrained();
   }
 };
 
@@ -263,27 +283,15 @@ void Core::listen() {
 
 void Core::accept() {
   acceptor.async_accept([this](const asio::error_code& ec, tcp::socket socket) {
-    if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
+    if (ec == asio::error::operation_aborted) return;
+    if (!ec && stopping) {  // accepted just before shutdown() closed the acceptor
+      adopt(std::move(socket));
+      return;
+    }
+    if (!acceptor.is_open()) return;
     if (!ec) {
-      asio::error_code ignored;
-      socket.set_option(tcp::no_delay(true), ignored);  // small messages, sent at once
-      if (options.socket_send_buffer_bytes > 0) {
-        socket.set_option(asio::socket_base::send_buffer_size(options.socket_send_buffer_bytes),
-                          ignored);
-      }
-      auto client = std::make_shared<Client>(*this, std::move(socket));
-      std::vector<Device> latest;
-      {
-        std::lock_guard lk(m);
-        clients.insert(client);
-        ++stats.clients_accepted;
-        for (const Device& d : devices) {
-          if (!d.name.empty() && d.has_value) latest.push_back(d);
-        }
-      }
       accept();  // first: a failure below must not stop the server accepting
-      client->read();
-      for (const Device& d : latest) client->send(pack(d));
+      adopt(std::move(socket));
       return;
     }
     countError();  // e.g. out of file descriptors: retry later rather than spin
@@ -294,6 +302,33 @@ void Core::accept() {
   });
 }
 
+/// A new client: it first receives the latest value of every device.
+void Core::adopt(tcp::socket socket) {
+  asio::error_code ignored;
+  socket.set_option(tcp::no_delay(true), ignored);  // small messages, sent at once
+  if (options.socket_send_buffer_bytes > 0) {
+    socket.set_option(asio::socket_base::send_buffer_size(options.socket_send_buffer_bytes),
+                      ignored);
+  }
+  auto client = std::make_shared<Client>(*this, std::move(socket));
+  std::vector<std::pair<std::size_t, Device>> latest;
+  {
+    std::lock_guard lk(m);
+    clients.insert(client);
+    ++stats.clients_accepted;
+    for (std::size_t i = 0; i < kDevices; ++i) {
+      const Device& d = devices[i];
+      if (!d.name.empty() && d.has_value) latest.emplace_back(i, d);
+    }
+  }
+  client->read();
+  for (const auto& [i, d] : latest) {
+    client->queued_version[i] = d.version;
+    client->send(pack(d));
+  }
+  if (stopping && !client->writing) client->close(false, true);  // nothing to deliver
+}
+
 void Core::armFlush() {
   timer.expires_at(std::max(std::chrono::steady_clock::now(), last_flush + period));
   timer.async_wait([this](const asio::error_code& ec) {
@@ -302,21 +337,77 @@ void Core::armFlush() {
 }
 
 void Core::flush() {
-  std::vector<Device> changed;
+  std::vector<std::pair<std::size_t, Device>> changed;
   std::vector<std::shared_ptr<Client>> targets;
   {
     std::lock_guard lk(m);
-    for (Device& d : devices) {
-      if (d.dirty) changed.push_back(d);
+    for (std::size_t i = 0; i < kDevices; ++i) {
+      Device& d = devices[i];
+      if (d.dirty) changed.emplace_back(i, d);
       d.dirty = false;
     }
     flush_scheduled = false;
     last_flush = std::chrono::steady_clock::now();
     targets.assign(clients.begin(), clients.end());
   }
-  for (const Device& d : changed) {
-    const Message msg = pack(d);
-    for (const auto& c : targets) c->send(msg);
+  for (const auto& [i, d] : changed) {
+    Message msg;  // packed once, for the first client that lacks this version
+    for (const auto& c : targets) {
+      if (c->queued_version[i] == d.version) continue;  // it got this value on connect
+      if (!msg) msg = pack(d);
+      c->queued_version[i] = d.version;
+      c->send(msg);
+    }
+  }
+}
+
+/// The destructor's last act on the server thread: clients that connected but were not yet
+/// accepted are taken in, every device's latest value not yet sent goes out, and each client
+/// is closed once its queue is written (or after kDrainTimeout, for one that stopped reading).
+void Core::shutdown() {
+  asio::error_code ec;
+  acceptor.non_blocking(true, ec);
+  while (!ec && acceptor.is_open()) {
+    tcp::socket s(io);
+    acceptor.accept(s, ec);
+    if (!ec) adopt(std::move(s));
+  }
+  acceptor.close(ec);
+  timer.cancel();
+  retry.cancel();
+  flush();
+  stopping = true;
+  std::vector<std::shared_ptr<Client>> all;
+  {
+    std::lock_guard lk(m);
+    all.assign(clients.begin(), clients.end());
+  }
+  for (auto& c : all) {
+    if (!c->writing && c->outq.empty()) c->close(false, true);
+  }
+  drain_deadline.expires_after(kDrainTimeout);
+  drain_deadline.async_wait([this](const asio::error_code& e) {
+    if (e) return;  // cancelled: everything was delivered
+    std::vector<std::shared_ptr<Client>> left;
+    {
+      std::lock_guard lk(m);
+      left.assign(clients.begin(), clients.end());
+    }
+    for (auto& c : left) c->close(false, true);
+    io.stop();
+  });
+  stopIfDrained();
+}
+
+void Core::stopIfDrained() {
+  bool empty = false;
+  {
+    std::lock_guard lk(m);
+    empty = clients.empty();
+  }
+  if (empty) {
+    drain_deadline.cancel();
+    io.stop();
   }
 }
 
@@ -335,6 +426,7 @@ void Core::publish(std::size_t index, const Eigen::Matrix4d& value) noexcept {
       d.stamp_s = wallTimeS();
       d.has_value = true;
       d.dirty = true;
+      ++d.version;
       ++stats.updates;
       post = !flush_scheduled;
       flush_scheduled = true;
@@ -368,27 +460,11 @@ LiveViewServer::LiveViewServer(LiveViewOptions options) {
 
 LiveViewServer::~LiveViewServer() {
   Impl& d = *impl_;
-  asio::post(d.io, [&d] {
-    asio::error_code ignored;
-    d.acceptor.close(ignored);
-    d.timer.cancel();
-    d.retry.cancel();
-    std::vector<std::shared_ptr<Client>> all;
-    {
-      std::lock_guard lk(d.m);
-      all.assign(d.clients.begin(), d.clients.end());
-    }
-    for (auto& c : all) {
-      c->closed = true;  // closed by us on shutdown: not a drop
-      asio::error_code e;
-      c->socket.shutdown(tcp::socket::shutdown_both, e);
-      c->socket.close(e);
-    }
-    std::lock_guard lk(d.m);
-    d.clients.clear();
-    d.io.stop();
-  });
+  asio::post(d.io, [&d] { d.shutdown(); });
   if (d.thread.joinable()) d.thread.join();
+  // Handlers still queued hold clients; release them before the io_context goes.
+  std::lock_guard lk(d.m);
+  d.clients.clear();
 }
 
 int LiveViewServer::port() const { return impl_->bound_port; }

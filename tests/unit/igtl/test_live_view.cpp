@@ -381,3 +381,68 @@ TEST_CASE("the destructor returns while clients are connected", "[igtl]") {
   for (int i = 0; i < 20 && !client.ended(); ++i) client.next(std::chrono::milliseconds(500));
   CHECK(client.ended());
 }
+
+TEST_CASE("a burst followed at once by shutdown still delivers each device's latest value",
+          "[igtl]") {
+  auto server = std::make_unique<LiveViewServer>(freePort());
+  IgtlClient client(server->port());
+  REQUIRE(client.connected());
+  REQUIRE(eventually([&] { return server->clients() == 1; }));
+  std::mt19937_64 rng(16);
+  Eigen::Isometry3d base_T_tool, tool_T_image, goal;
+  Eigen::Vector3d P_base;
+  for (int i = 0; i < 999; ++i) {  // far faster than 30 Hz: all but the first are coalesced
+    base_T_tool = randomPose(rng);
+    tool_T_image = randomPose(rng);
+    goal = randomPose(rng);
+    P_base = randomPose(rng).translation();
+    server->publishToolToBase(base_T_tool);
+    server->publishImageToTool(tool_T_image);
+    server->publishGoalToBase(goal);
+    server->publishAe(P_base);
+  }
+  server.reset();  // at once: the last values are still waiting for the rate limit
+  Eigen::Matrix4d base_T_ae = Eigen::Matrix4d::Identity();
+  base_T_ae.topRightCorner<3, 1>() = P_base;
+  const std::map<std::string, Eigen::Matrix4f> wanted = {
+      {"ToolToBase", asSent(base_T_tool.matrix())},
+      {"ImageToTool", asSent(tool_T_image.matrix())},
+      {"GoalToBase", asSent(goal.matrix())},
+      {"AeToBase", asSent(base_T_ae)},
+      {"AePoint", asSent(base_T_ae)}};
+  std::map<std::string, Eigen::Matrix4f> last;
+  for (int i = 0; i < 400 && !client.ended(); ++i) {
+    const auto msg = client.next(std::chrono::milliseconds(50));
+    if (msg) last[msg->device] = msg->matrix;
+  }
+  CHECK(client.ended());  // and then the server hung up
+  for (const auto& [device, m] : wanted) {
+    INFO(device);
+    REQUIRE(last.count(device) == 1);
+    CHECK(last.at(device) == m);
+  }
+}
+
+TEST_CASE("a value sent to a new client on connect is not sent to it again", "[igtl]") {
+  LiveViewOptions o = freePort();
+  o.max_rate_hz = 1.0;  // the flush after a publish waits up to 1 s: the client connects before
+  LiveViewServer server(o);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation().x() = 1;
+  server.publishToolToBase(T);  // flushed at once (to nobody)
+  REQUIRE(eventually([&] { return server.stats().updates == 1; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  T.translation().x() = 2;
+  server.publishToolToBase(T);  // dirty until the next flush, up to 1 s away
+  IgtlClient client(server.port());
+  REQUIRE(client.connected());
+  int received = 0;
+  const auto end = SteadyClock::now() + std::chrono::milliseconds(2500);  // past that flush
+  while (SteadyClock::now() < end) {
+    const auto msg = client.next(std::chrono::milliseconds(100));
+    if (!msg) continue;
+    ++received;
+    CHECK(msg->matrix == asSent(T.matrix()));
+  }
+  CHECK(received == 1);
+}

@@ -18,6 +18,7 @@
 #include "aecal/collect/journal.hpp"
 #include "aecal/core/localisation.hpp"
 #include "aecal/igtl/live_view.hpp"
+#include "aecal/igtl/pace.hpp"
 #include "aecal/sim/world.hpp"
 #include "aecal_test/sim_collect.hpp"
 #include "igtl_client.hpp"
@@ -182,4 +183,93 @@ TEST_CASE("a simulated collection through PublishingRobot, watched over OpenIGTL
   CHECK(s.clients_accepted == 2);
   CHECK(s.clients_closed + s.clients_dropped == 1);
   CHECK(s.errors == 0);
+}
+
+namespace {
+
+/// A clock whose time the test sets [s].
+class SetClock final : public Clock {
+ public:
+  double nowS() const override { return t; }
+  void sleepForS(double d) override { t += d; }
+  double t = 0;
+};
+
+/// An AeSensor that forwards and remembers the simulated time after its last reading.
+class TimedAe final : public AeSensor {
+ public:
+  TimedAe(AeSensor& ae, const Clock& clock) : ae_(ae), clock_(clock) {}
+  AeReading read(std::chrono::milliseconds timeout) override {
+    AeReading r = ae_.read(timeout);
+    last_s = clock_.nowS();
+    return r;
+  }
+  std::string name() const override { return ae_.name(); }
+  double last_s = 0;
+
+ private:
+  AeSensor& ae_;
+  const Clock& clock_;
+};
+
+double wallSince(SteadyClock::time_point t0) {
+  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
+}
+
+}  // namespace
+
+TEST_CASE("Pacer holds the caller until wall time catches up with the simulated clock",
+          "[igtl][pace]") {
+  SetClock clock;
+  clock.t = 100;  // the epoch is the clock's time at construction
+  const auto t0 = SteadyClock::now();
+  const aecal::igtl::Pacer pacer(clock, 2.0);  // twice real time
+  clock.t += 0.4;                              // 0.4 simulated s = 0.2 wall s at 2x
+  pacer.pace();
+  CHECK(wallSince(t0) >= 0.2);
+  CHECK_THROWS_AS(aecal::igtl::Pacer(clock, 0.0), InvalidArgument);
+  CHECK_THROWS_AS(aecal::igtl::Pacer(clock, -1.0), InvalidArgument);
+}
+
+TEST_CASE("a paced simulated collection takes its simulated time over the speed-up, unchanged",
+          "[igtl][pace][collect][sim]") {
+  const Run plain = runCollection(
+      "unpaced", [](Robot& r) -> Robot& { return r; }, [](const Collector&, const Progress&) {});
+  REQUIRE(plain.report.status == Status::Completed);
+
+  sim::SimConfig cfg;
+  cfg.seed = 5;  // as runCollection
+  sim::World world(cfg);
+  const fs::path path =
+      fs::temp_directory_path() / ("aecal_igtl_" + std::to_string(::getpid()) + "_paced.jsonl");
+  fs::remove(path);
+  const CollectOptions opt = optionsFor(world);
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
+  constexpr double kSpeed = 200.0;  // the quick protocol's ~1 simulated minute in ~0.3 s
+  const double sim0 = world.clock().nowS();
+  const auto t0 = SteadyClock::now();
+  const aecal::igtl::Pacer pacer(world.clock(), kSpeed);
+  aecal::igtl::PacedRobot robot(world.robot(), pacer);
+  aecal::igtl::PacedAe paced_ae(world.ae(), pacer);
+  TimedAe ae(paced_ae, world.clock());
+  Collector c(robot, ae, world.clock(), quickProtocol(), world.teach(), opt, journal);
+  const CollectReport rep = c.run(nullptr, [](const Progress&) {});
+  const double wall_s = wallSince(t0);
+  fs::remove(path);
+  REQUIRE(rep.status == Status::Completed);
+  // PacedAe returns only once wall time >= simulated time / speed, so the wall time of the run
+  // is at least the simulated time of its last AE reading over the speed-up (no tolerance: the
+  // pacer sleeps until exactly then, and steady_clock never goes back).
+  INFO("simulated " << ae.last_s - sim0 << " s, wall " << wall_s << " s");
+  REQUIRE(ae.last_s - sim0 > 10.0);  // a real run, not a trivially short one
+  CHECK(wall_s >= (ae.last_s - sim0) / kSpeed);
+  // Pacing only waits: the same observations, bit for bit.
+  const std::vector<Observation> paced = c.observations();
+  REQUIRE(paced.size() == plain.observations.size());
+  for (std::size_t i = 0; i < paced.size(); ++i) {
+    INFO("observation " << i);
+    CHECK(paced[i].base_T_tool.matrix() == plain.observations[i].base_T_tool.matrix());
+    CHECK(paced[i].p_image == plain.observations[i].p_image);
+  }
 }

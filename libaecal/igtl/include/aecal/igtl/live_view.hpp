@@ -26,7 +26,11 @@
 /// sends each device at most `max_rate_hz` times a second (a 500 Hz pose stream does not flood
 /// Slicer), always ending with the latest value. A client whose queue grows past
 /// `max_queued_messages` (it stopped reading) or whose socket fails is dropped and counted.
-/// Every newly connected client first receives the latest value of every device.
+/// Every newly connected client first receives the latest value of every device (each value
+/// reaches a client once: not again at the next flush). On destruction the server sends every
+/// device's latest value not yet sent, waits (at most 2 s) for each client to receive its queue,
+/// then closes: a burst of publishes followed at once by shutdown still ends on the latest
+/// value of each device at every client.
 
 #include <cstddef>
 #include <cstdint>
@@ -78,7 +82,8 @@ class LiveViewServer {
   /// use, address not local) and aecal::InvalidArgument for a port outside [0, 65535], a
   /// device name longer than 20 bytes, max_rate_hz <= 0 or max_queued_messages == 0.
   explicit LiveViewServer(LiveViewOptions options);
-  /// Stops the thread and closes every client.
+  /// Sends every device's latest value not yet sent, waits until each client has it (at most
+  /// 2 s, for a client that stopped reading), closes every client and stops the thread.
   ~LiveViewServer();
   LiveViewServer(const LiveViewServer&) = delete;
   LiveViewServer& operator=(const LiveViewServer&) = delete;
