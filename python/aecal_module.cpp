@@ -634,8 +634,8 @@ PYBIND11_MODULE(aecal, m) {
       },
       py::arg("result"), py::arg("format"), py::arg("output") = py::none(), py::kw_only(),
       py::arg("spacing") = std::vector<double>{}, py::arg("image_size") = std::vector<int>{},
-      py::arg("origin_px") = std::vector<double>{}, py::arg("parent") = "tool0",
-      py::arg("child") = "us_image", py::arg("date") = "", py::arg("force") = false,
+      py::arg("origin_px") = std::vector<double>{}, py::arg("parent") = aecal::io::RosFrames{}.parent,
+      py::arg("child") = aecal::io::RosFrames{}.child, py::arg("date") = "", py::arg("force") = false,
       "Exports X as 'aecal export' does: format 'tfm' (3D Slicer / ITK), 'plus' (needs "
       "image_size=(W, H) and spacing unless the result estimated it), 'ros' or 'urdf'. The text "
       "is read back and checked against X; written to `output` if given, and returned. A result "

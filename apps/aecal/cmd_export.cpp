@@ -25,8 +25,8 @@ struct ExportArgs {
   std::vector<double> spacing;    ///< [mm/px] lateral[, axial]
   std::vector<int> image_size;    ///< W, H [px]
   std::vector<double> origin_px;  ///< u, v [px]
-  std::string parent = "tool0";
-  std::string child = "us_image";
+  std::string parent = aecal::io::RosFrames{}.parent;
+  std::string child = aecal::io::RosFrames{}.child;
   bool force = false;  ///< export a result the quality gate calls not usable
 };
 
@@ -72,7 +72,8 @@ const bool registered = aecal::cli::registerCommand(
            "         frame is in pixels from the first pixel, so give --spacing and --image-size\n"
            "  tfm  : ITK text transform; Slicer loads it as ImageToTool (RAS, to-parent)\n"
            "  ros  : YAML with a tf2 static transform (metres, quaternion) and its\n"
-           "         static_transform_publisher arguments\n"
+           "         static_transform_publisher arguments: the ROS 2 Humble+ flags\n"
+           "         (--x ... --frame-id ... --child-frame-id ...) and the older positional form\n"
            "  urdf : a fixed <joint> snippet (xyz in m, rpy in rad)\n"
            "Example: aecal export result.json --format plus --spacing 0.1 --image-size 380,400 "
            "-o ImageToProbe.xml");
@@ -94,7 +95,9 @@ const bool registered = aecal::cli::registerCommand(
                        "plus: pixel u,v of the probe-face centre (default: middle column, row 0)")
            ->delimiter(',')
            ->expected(2);
-       cmd->add_option("--parent", args->parent, "ros/urdf: tooltip frame name")
+       cmd->add_option("--parent", args->parent,
+                       "ros/urdf: tooltip frame name: the frame the robot reports B in (UR: "
+                       "tool0_controller, the controller's TCP; tool0 is the bare flange)")
            ->capture_default_str();
        cmd->add_option("--child", args->child, "ros/urdf: image frame name")->capture_default_str();
        cmd->add_flag("--force", args->force,

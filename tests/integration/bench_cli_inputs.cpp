@@ -391,6 +391,22 @@ TEST_CASE("export frame names follow the ROS rules and cannot inject YAML or XML
   CHECK(ok.status == 0);
   CHECK(contains(ok.out, "<parent link=\"ur5/tool0\"/>"));
   CHECK(contains(ok.out, "<child link=\"probe_1/us_image\"/>"));
+  // A frame cannot be its own parent: refused before anything is written, for both formats.
+  for (const std::string format : {"ros", "urdf"}) {
+    INFO(format);
+    const Run same = aecal(
+        {"export", result.string(), "--format", format, "--parent", "tool0", "--child", "tool0"});
+    INFO(same.err);
+    CHECK(same.status == 1);
+    CHECK(contains(same.err, "--parent and --child are both 'tool0'"));
+    CHECK(same.out.empty());
+  }
+  // The default parent is the controller's TCP frame (docs/formats.md "Which parent").
+  const Run def = aecal({"export", result.string(), "--format", "ros"});
+  INFO(def.err);
+  CHECK(def.status == 0);
+  CHECK(contains(def.out, "frame_id: tool0_controller\n"));
+  CHECK(contains(def.out, "--frame-id tool0_controller --child-frame-id us_image\n"));
 }
 
 TEST_CASE("aecal report does not echo a file the result names that is not a data set",

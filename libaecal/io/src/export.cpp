@@ -222,29 +222,28 @@ std::string rosFrameNameProblem(const std::string& name) {
   return {};
 }
 
-namespace {
-void requireFrameNames(const RosFrames& frames) {
-  if (const std::string p = rosFrameNameProblem(frames.parent); !p.empty())
-    throw InvalidArgument("parent frame name: " + p);
-  if (const std::string p = rosFrameNameProblem(frames.child); !p.empty())
-    throw InvalidArgument("child frame name: " + p);
-}
-}  // namespace
-
 std::string rosStaticTransformYaml(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames) {
-  requireFrameNames(frames);
+  checkRosFrames(frames);
   const Eigen::Vector3d t_m = tool_T_image.translation() / 1000.0;
   const Eigen::Quaterniond q(tool_T_image.linear());
   const auto f = [](double v) { return formatDouble(v); };
   return fmt::format(
       "# aecal ImageToTool as a ROS static transform (metres, quaternion x y z w).\n"
-      "# ros2 run tf2_ros static_transform_publisher {x} {y} {z} {qx} {qy} {qz} {qw} {p} {c}\n"
+      "# ROS 2 Humble and later (flags; static_transform_publisher_flags below):\n"
+      "#   ros2 run tf2_ros static_transform_publisher --x {x} --y {y} --z {z} --qx {qx} "
+      "--qy {qy} --qz {qz} --qw {qw} --frame-id {p} --child-frame-id {c}\n"
+      "# ROS 2 Foxy/Galactic, ROS 1 (positional, deprecated since Humble; "
+      "static_transform_publisher_args below):\n"
+      "#   ros2 run tf2_ros static_transform_publisher {x} {y} {z} {qx} {qy} {qz} {qw} {p} {c}\n"
       "header:\n  frame_id: {p}\nchild_frame_id: {c}\n"
       "transform:\n"
       "  translation:\n    x: {x}\n    y: {y}\n    z: {z}\n"
       "  rotation:\n    x: {qx}\n    y: {qy}\n    z: {qz}\n    w: {qw}\n"
       "static_transform_publisher_args: [\"{x}\", \"{y}\", \"{z}\", \"{qx}\", \"{qy}\", \"{qz}\", "
-      "\"{qw}\", \"{p}\", \"{c}\"]\n",
+      "\"{qw}\", \"{p}\", \"{c}\"]\n"
+      "static_transform_publisher_flags: [\"--x\", \"{x}\", \"--y\", \"{y}\", \"--z\", \"{z}\", "
+      "\"--qx\", \"{qx}\", \"--qy\", \"{qy}\", \"--qz\", \"{qz}\", \"--qw\", \"{qw}\", "
+      "\"--frame-id\", \"{p}\", \"--child-frame-id\", \"{c}\"]\n",
       fmt::arg("x", f(t_m.x())), fmt::arg("y", f(t_m.y())), fmt::arg("z", f(t_m.z())),
       fmt::arg("qx", f(q.x())), fmt::arg("qy", f(q.y())), fmt::arg("qz", f(q.z())),
       fmt::arg("qw", f(q.w())), fmt::arg("p", frames.parent), fmt::arg("c", frames.child));
@@ -275,7 +274,7 @@ Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::stri
 }
 
 std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames) {
-  requireFrameNames(frames);
+  checkRosFrames(frames);
   const Eigen::Matrix3d R = tool_T_image.linear();
   // URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll), angles about the fixed parent axes.
   // At pitch = +-pi/2 (gimbal lock) only roll - yaw (or roll + yaw) is defined: take roll = 0,

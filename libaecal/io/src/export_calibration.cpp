@@ -77,6 +77,13 @@ void checkRosFrames(const RosFrames& frames) {
       throw InvalidArgument(fmt::format("{}: frame name {} (docs/formats.md \"Exports\")", option, p));
     }
   }
+  if (frames.parent == frames.child) {
+    throw InvalidArgument(fmt::format(
+        "--parent and --child are both '{}': the export is the transform from the image frame "
+        "to the tooltip frame, two different frames (defaults --parent {} --child {}; "
+        "docs/formats.md \"Exports\")",
+        frames.parent, RosFrames{}.parent, RosFrames{}.child));
+  }
 }
 
 std::string exportCalibration(const CalibrationResult& r, const ExportOptions& a,

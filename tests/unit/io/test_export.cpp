@@ -132,3 +132,43 @@ TEST_CASE("ROS YAML and URDF round-trip in metres", "[io][export]") {
   CHECK(yaml.find("child_frame_id: probe_image") != std::string::npos);
   CHECK(aecal::io::urdfJointSnippet(X, frames).find("xyz=\"0 0 0.1\"") != std::string::npos);
 }
+
+TEST_CASE("ROS YAML gives static_transform_publisher in the flag and the positional form",
+          "[io][export]") {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  // Half turn about z, written exactly: q = (x, y, z, w) = (0, 0, 1, 0), exact in any
+  // quaternion-from-matrix method; the translation is binary fractions of a metre (exact).
+  X.linear() = Eigen::Vector3d(-1, -1, 1).asDiagonal();
+  X.translation() = Eigen::Vector3d(250, -500, 125);
+  const std::string yaml = aecal::io::rosStaticTransformYaml(X, {"tool0_controller", "us_image"});
+  const std::string s = "1";  // qz
+  const std::string c = "0";  // qw
+  INFO(yaml);
+  // ROS 2 Humble and later: flags, in the comment and as a list.
+  CHECK(yaml.find("ros2 run tf2_ros static_transform_publisher --x 0.25 --y -0.5 --z 0.125 --qx "
+                  "0 --qy 0 --qz " + s + " --qw " + c +
+                  " --frame-id tool0_controller --child-frame-id us_image\n") != std::string::npos);
+  CHECK(yaml.find("static_transform_publisher_flags: [\"--x\", \"0.25\", \"--y\", \"-0.5\", "
+                  "\"--z\", \"0.125\", \"--qx\", \"0\", \"--qy\", \"0\", \"--qz\", \"" + s +
+                  "\", \"--qw\", \"" + c +
+                  "\", \"--frame-id\", \"tool0_controller\", \"--child-frame-id\", "
+                  "\"us_image\"]\n") != std::string::npos);
+  // The positional form, labelled as the older one.
+  CHECK(yaml.find("deprecated since Humble") != std::string::npos);
+  CHECK(yaml.find("static_transform_publisher 0.25 -0.5 0.125 0 0 " + s + " " + c +
+                  " tool0_controller us_image\n") != std::string::npos);
+  CHECK(yaml.find("static_transform_publisher_args: [\"0.25\", \"-0.5\", \"0.125\", \"0\", "
+                  "\"0\", \"" + s + "\", \"" + c +
+                  "\", \"tool0_controller\", \"us_image\"]\n") != std::string::npos);
+}
+
+TEST_CASE("ROS frames: the default parent is tool0_controller, and a frame is not its own parent",
+          "[io][export]") {
+  CHECK(RosFrames{}.parent == "tool0_controller");
+  CHECK_NOTHROW(aecal::io::checkRosFrames(RosFrames{}));
+  CHECK_THROWS_WITH(aecal::io::checkRosFrames({"tool0", "tool0"}),
+                    Catch::Contains("--parent and --child are both 'tool0'"));
+  const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  CHECK_THROWS_AS(aecal::io::rosStaticTransformYaml(X, {"a", "a"}), aecal::InvalidArgument);
+  CHECK_THROWS_AS(aecal::io::urdfJointSnippet(X, {"a", "a"}), aecal::InvalidArgument);
+}

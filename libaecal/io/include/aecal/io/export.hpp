@@ -57,10 +57,13 @@ std::string itkTransformFile(const Eigen::Isometry3d& tool_T_image);
 /// X from an ITK text transform file content.
 Eigen::Isometry3d tool_T_imageFromItk(std::string_view text, const std::string& source_name);
 
-/// Frame names for the ROS exports.
+/// Frame names for the ROS exports. The default parent is the frame aecal's B is measured in:
+/// the pose the UR controller reports is its TCP (with the TCP offset set on the pendant), which
+/// ur_robot_driver publishes as `tool0_controller`; `tool0` in ur_description is the bare flange
+/// (docs/formats.md "Exports").
 struct RosFrames {
-  std::string parent = "tool0";    ///< the tooltip frame (UR's default TCP frame name)
-  std::string child = "us_image";  ///< the ultrasound image frame
+  std::string parent = "tool0_controller";  ///< the tooltip frame B is reported in
+  std::string child = "us_image";           ///< the ultrasound image frame
 };
 
 /// Empty when `name` is a valid frame name for tf2 and URDF, else why not (docs/formats.md
@@ -70,14 +73,17 @@ struct RosFrames {
 /// and no escaping in XML, so a name cannot inject a key or an element.
 std::string rosFrameNameProblem(const std::string& name);
 
-/// YAML with the transform (metres, quaternion) and the static_transform_publisher arguments.
+/// YAML with the transform (metres, quaternion) and the static_transform_publisher arguments in
+/// both forms: `static_transform_publisher_flags` (ROS 2 Humble and later: --x ... --frame-id
+/// ... --child-frame-id ...) and `static_transform_publisher_args` (the positional form of ROS 1
+/// and ROS 2 before Humble, deprecated since Humble).
+/// InvalidArgument (checkRosFrames) for an invalid frame name or parent == child.
 std::string rosStaticTransformYaml(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
-/// InvalidArgument (rosFrameNameProblem) for an invalid frame name.
 /// X from that YAML (reads the translation and rotation keys written above).
 Eigen::Isometry3d tool_T_imageFromRosYaml(std::string_view text, const std::string& source_name);
 
 /// A URDF `<joint type="fixed">` snippet (origin xyz [m], rpy [rad], URDF's fixed-axis X-Y-Z).
-/// InvalidArgument (rosFrameNameProblem) for an invalid frame name.
+/// InvalidArgument (checkRosFrames) for an invalid frame name or parent == child.
 std::string urdfJointSnippet(const Eigen::Isometry3d& tool_T_image, const RosFrames& frames);
 /// X from that snippet.
 Eigen::Isometry3d tool_T_imageFromUrdf(std::string_view text, const std::string& source_name);
@@ -95,7 +101,8 @@ struct ExportOptions {
 };
 
 /// InvalidArgument naming --parent / --child when a frame name breaks the ROS frame-name rule
-/// (rosFrameNameProblem). exportCalibration() checks it first; the CLI also before reading.
+/// (rosFrameNameProblem), or when both are the same frame (a transform from a frame to itself
+/// is not a calibration). exportCalibration() checks it first; the CLI also before reading.
 void checkRosFrames(const RosFrames& frames);
 
 /// The export text of `result` in `options.format`, read back and compared with X (within
