@@ -196,8 +196,11 @@ TEST_CASE("csv errors: sidecar", "[io][csv]") {
  "unit": "mm"})"),
                 f.sidecar, 1, 1, "/probe: missing");
   // A probe value that is not positive.
-  std::string zero_sos = kSidecarMm;
-  zero_sos.replace(zero_sos.find("1540"), 4, "0");
+  const std::string sidecar_mm = kSidecarMm;
+  const std::size_t sos_at = sidecar_mm.find("1540");
+  REQUIRE(sos_at != std::string::npos);
+  // Concatenated, not replace(): GCC 12 sees npos reach replace() and fails -Werror.
+  const std::string zero_sos = sidecar_mm.substr(0, sos_at) + "0" + sidecar_mm.substr(sos_at + 4);
   checkLocation(f.read(kHeader + kRow, zero_sos), f.sidecar, 6, 28, "/probe/sos_m_per_s");
   // A newer version.
   checkLocation(f.read(kHeader + kRow, R"({"format": "aecal-dataset-sidecar", "version": 2})"),
