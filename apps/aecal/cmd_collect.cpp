@@ -109,10 +109,12 @@ aecal::Protocol resolveProtocol(const std::string& name_or_file) {
 }
 
 /// The live progress line: one line rewritten in place on a terminal, a line per recorded
-/// observation otherwise (logs stay readable).
+/// observation otherwise (logs stay readable). On the simulator elapsed and ETA are simulated
+/// seconds, marked "s sim" (the wall time is a fraction of a second unless --pace).
 class ProgressLine {
  public:
-  explicit ProgressLine(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1) {}
+  ProgressLine(bool quiet, bool simulated)
+      : quiet_(quiet), tty_(::isatty(STDERR_FILENO) == 1), unit_(simulated ? "s sim" : "s") {}
   void operator()(const aecal::collect::Progress& p) {
     if (quiet_) return;
     // Off a terminal: a line per recorded observation and per new online estimate.
@@ -124,8 +126,9 @@ class ProgressLine {
         p.k == 0
             ? fmt::format("origin     {:<10}", aecal::collect::toString(p.phase))
             : fmt::format("obs {:>2}/{:<2} {:<10}", p.k, p.n, aecal::collect::toString(p.phase));
-    line += fmt::format(" TC {:>5.1f}  elapsed {:>6.1f} s", p.tc, p.elapsed_s);
-    line += p.eta_s ? fmt::format("  ETA {:>6.1f} s", *p.eta_s) : std::string("  ETA    -- ");
+    line += fmt::format(" TC {:>5.1f}  elapsed {:>6.1f} {}", p.tc, p.elapsed_s, unit_);
+    line += p.eta_s ? fmt::format("  ETA {:>6.1f} {}", *p.eta_s, unit_)
+                    : "  ETA    -- " + std::string(unit_.size() - 1, ' ');
     line += p.corner_sigma_mm ? fmt::format("  corner sigma {:.2f} mm", *p.corner_sigma_mm)
                               : std::string("  corner sigma --");
     if (!p.label.empty()) line += "  " + p.label;
@@ -142,6 +145,7 @@ class ProgressLine {
 
  private:
   bool quiet_, tty_;
+  std::string unit_;  ///< "s", or "s sim" on the simulator
   bool printed_ = false;
   std::size_t last_recorded_ = 0;
   std::optional<double> last_sigma_;
@@ -516,7 +520,7 @@ double runAutomatic(const CollectArgs& a, PreparedRun& r, LiveView& view) {
 
   g_interrupt = false;
   const auto previous = std::signal(SIGINT, onSigint);
-  ProgressLine line(a.quiet);
+  ProgressLine line(a.quiet, w.simWorld() != nullptr);
   const double t0 = w.clock().nowS();
   collect::CollectReport rep = collector->run(&g_interrupt, [&](const collect::Progress& p) {
     line(p);
@@ -750,8 +754,10 @@ void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
        addHardwareOptions(sub, *a);
        aecal::cli::addGateOptions(sub, a->gate);
        sub->add_option("--protocol", a->protocol,
-                       "Named protocol (quick: 14 targets, full: 40, adaptive: next-best-pose, "
-                       "stops at --target-sigma or --budget) or a protocol JSON file");
+                       "REQUIRED (unless --resume or --manual): named protocol (quick: 14 "
+                       "targets, full: 40, adaptive: next-best-pose, stops at --target-sigma or "
+                       "--budget) or a protocol JSON file")
+           ->type_name("NAME|FILE");
        sub->add_option("--target-sigma", a->target_sigma_mm,
                        "Adaptive protocol: stop once the largest predicted image-corner 1-sigma "
                        "is at or below this [mm] (default 0.3)");

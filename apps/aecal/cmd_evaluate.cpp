@@ -34,7 +34,7 @@ struct EvaluateArgs {
 
 struct Named {
   std::string file;  ///< as given on the command line
-  std::string name;  ///< file name only, for tables
+  std::string name;  ///< file name only, for tables (see tableNames)
 };
 
 struct Inputs {
@@ -58,6 +58,32 @@ aecal::Dataset readDataOrHint(const std::string& file) {
                          " (if this is a calibration result, list it right after --calib, "
                          "before the data sets)");
   }
+}
+
+/// The last `parts` components of `file`'s path ("run1/result.json" for 2).
+std::string pathTail(const std::string& file, std::size_t parts) {
+  std::vector<std::string> all;
+  for (const auto& p : fs::path(file).lexically_normal()) {
+    if (!p.empty() && p != "/") all.push_back(p.string());
+  }
+  std::string out;
+  for (std::size_t i = all.size() > parts ? all.size() - parts : 0; i < all.size(); ++i)
+    out += (out.empty() ? "" : "/") + all[i];
+  return out;
+}
+
+/// Table labels: the file name, or, where two files share it (three run*/result.json), as many
+/// trailing directories as tell them apart ("run1/result.json"); the path as given otherwise.
+void tableNames(std::vector<Named>& v) {
+  for (std::size_t parts = 1; parts < 64; ++parts) {
+    for (auto& n : v) n.name = pathTail(n.file, parts);
+    bool unique = true;
+    for (std::size_t i = 0; i < v.size() && unique; ++i)
+      for (std::size_t j = i + 1; j < v.size() && unique; ++j)
+        unique = v[i].name != v[j].name || v[i].file == v[j].file;
+    if (unique) return;
+  }
+  for (auto& n : v) n.name = n.file;
 }
 
 // `--calib R1 R2 D1 D2` is greedy in CLI11, so the list after --calib may run on into the data
@@ -94,6 +120,8 @@ Inputs readInputs(const EvaluateArgs& a) {
     }
   }
   for (const auto& file : a.data) addData(file);
+  tableNames(in.calib_names);
+  tableNames(in.data_names);
   return in;
 }
 

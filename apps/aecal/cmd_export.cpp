@@ -87,14 +87,17 @@ const bool registered = aecal::cli::registerCommand(
                        "plus: pixel spacing SX[,SZ] [mm/px] (default: the result's estimated "
                        "scale, for pixel data sets)")
            ->delimiter(',')
-           ->expected(1, 2);
+           ->expected(1, 2)
+           ->type_name("SX[,SZ]");
        cmd->add_option("--image-size", args->image_size, "plus: image width,height [px]")
            ->delimiter(',')
-           ->expected(2);
+           ->expected(2)
+           ->type_name("W,H");
        cmd->add_option("--origin-px", args->origin_px,
                        "plus: pixel u,v of the probe-face centre (default: middle column, row 0)")
            ->delimiter(',')
-           ->expected(2);
+           ->expected(2)
+           ->type_name("U,V");
        cmd->add_option("--parent", args->parent,
                        "ros/urdf: tooltip frame name: the frame the robot reports B in (UR: "
                        "tool0_controller, the controller's TCP; tool0 is the bare flange)")

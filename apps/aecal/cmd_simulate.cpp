@@ -139,8 +139,9 @@ std::string defaultsFooter() {
            "Generate a data set in the simulated world (UR5, water tank, AE, linear probe) the "
            "way\na collection would see it, with the ground truth in the sidecar.");
        sub->add_option("--protocol", args->protocol,
-                       "Named protocol (quick: paper's 14 points, full: 40 points) or a protocol "
-                       "JSON file (required unless --print-config)");
+                       "REQUIRED (unless --print-config): named protocol (quick: paper's 14 "
+                       "points, full: 40 points) or a protocol JSON file")
+           ->type_name("NAME|FILE");
        sub->add_option("--seed", args->seed,
                        "Seed of the world's random generator (overrides the config's seed; "
                        "default 1)");
