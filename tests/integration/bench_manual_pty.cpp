@@ -4,6 +4,7 @@
 // observations recorded minus the one undone.
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -100,8 +101,13 @@ TEST_CASE("aecal collect --manual on the simulator, scripted through a pseudo-te
   REQUIRE(c.waitFor("withdrew observation", 5s));
   c.write("q");
   const std::optional<int> status = c.wait(60s);
-  REQUIRE(status == 0);
+  // A handful of hand-guided poses: whether they calibrate well enough is the quality gate's
+  // call (docs/solvers.md), and the exit status must say what the result's verdict says.
+  REQUIRE(status.has_value());
+  REQUIRE((*status == 0 || *status == 5));
   CHECK(c.output().find("wrote " + result.string()) != std::string::npos);
+  CHECK((*status == 5) == (nlohmann::json::parse(std::ifstream(result)).at("gate").at("verdict") ==
+                           "not usable"));
 
   const collect::JournalContents j = collect::readJournal(dir / "result.journal.jsonl");
   CHECK(j.strategy == "manual");

@@ -19,6 +19,11 @@ aecal::CalibrationResult usable() {
   r.summary.converged = true;
   r.summary.termination = "converged";
   r.residuals_mm = {0.3, 0.4};  // RMS 0.353553... -> the PLUS Error attribute
+  // A covariance well inside the quality gate's default bounds (0.1 mm, 1 mrad = 0.057 deg).
+  Eigen::Matrix<double, 6, 1> var;
+  var << 0.01, 0.01, 0.01, 1e-6, 1e-6, 1e-6;
+  r.covariance_X = var.asDiagonal().toDenseMatrix();
+  r.corner_sigma_mm = Eigen::Vector4d(0.2, 0.2, 0.2, 0.2);
   return r;
 }
 
@@ -75,4 +80,19 @@ TEST_CASE("exportCalibration refuses what cannot be exported, naming the option 
   CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "run.json"),
                     Catch::StartsWith("run.json holds no usable calibration (observability: "
                                       "observable; solver: max iterations)"));
+}
+
+TEST_CASE("exportCalibration refuses a result the quality gate calls not usable, unless forced",
+          "[export]") {
+  aecal::CalibrationResult r = usable();
+  r.corner_sigma_mm = Eigen::Vector4d(0.2, 0.9, 0.2, 0.2);  // 0.9 mm > the 0.8 mm bound
+  aecal::io::ExportOptions o;
+  o.format = "tfm";
+  CHECK_THROWS_AS(aecal::io::exportCalibration(r, o, "weak.json"), aecal::NotUsableError);
+  CHECK_THROWS_WITH(aecal::io::exportCalibration(r, o, "weak.json"),
+                    Catch::Contains("weak.json is calibrated but not usable: worst corner sigma "
+                                    "0.9 mm is above the bound 0.8 mm"));
+  o.force = true;
+  CHECK(aecal::io::exportCalibration(r, o, "weak.json") ==
+        aecal::io::itkTransformFile(r.tool_T_image));
 }
