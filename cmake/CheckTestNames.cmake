@@ -25,7 +25,7 @@ foreach(name IN LISTS lines)
   if(name STREQUAL "")
     continue()
   endif()
-  if(name MATCHES "<SEMICOLON>|<BACKSLASH>|[$\"*]|\\[|\\]|^[~# ]| $")
+  if(name MATCHES "<SEMICOLON>|<BACKSLASH>|[$\"*]|\\[|\\]|^[~# -]| $")
     string(REPLACE "<SEMICOLON>" ";" shown "${name}")
     string(REPLACE "<BACKSLASH>" "\\" shown "${shown}")
     string(APPEND bad "\n  \"${shown}\"")
@@ -37,5 +37,6 @@ if(bad)
     "${exe}: TEST_CASE names that ctest would split or Catch2 would misread (a ';' makes two "
     "ctest entries that run nothing and pass):${bad}\n"
     "Rename them without ; \\ $ \" [ ] * (tags go in the second argument), e.g. write ', ' or "
-    "' and ' for ';' (docs/testing.md).")
+    "' and ' for ';', and not beginning with '-' (Catch2 reads that as an option and the "
+    "ctest entry runs nothing) (docs/testing.md).")
 endif()

@@ -27,9 +27,18 @@ def cli(*args, check=True):
     return p
 
 
+def solve_cli(*args):
+    """`aecal solve ARGS`: exit 0 (usable) or 5 (written, but not usable by the quality gate,
+    docs/solvers.md) both wrote the result these parity tests compare; anything else fails."""
+    p = cli("solve", *args, check=False)
+    if p.returncode not in (0, 5):
+        raise AssertionError(f"aecal solve {' '.join(args)} exited {p.returncode}:\n{p.stderr}")
+    return p
+
+
 def cli_result(tmp_path, *args):
     out = tmp_path / "cli.result.json"
-    cli("solve", *args, "-o", str(out))
+    solve_cli(*args, "-o", str(out))
     return out, json.loads(out.read_text())
 
 
@@ -174,7 +183,7 @@ def test_export_matches_the_cli(tmp_path):
 def test_evaluate_matches_the_cli(tmp_path):
     a, _ = cli_result(tmp_path, EXAMPLE)
     b = tmp_path / "other.result.json"  # a second, different usable calibration
-    cli("solve", EXAMPLE, "--sigma", "0.1,0.5,0.03", "--robust", "huber", "-o", str(b))
+    solve_cli(EXAMPLE, "--sigma", "0.1,0.5,0.03", "--robust", "huber", "-o", str(b))
     j = json.loads(cli("evaluate", "--calib", str(a), str(b), EXAMPLE, "--json").stdout)
     ev = aecal.evaluate([str(a), aecal.read_result(b)], [EXAMPLE])
     assert np.array_equal(ev.norm_rp_mm, np.array(j["norm_rp_mm"]))

@@ -47,7 +47,7 @@ TEST_CASE("aecal evaluate labels files with the same name by their directories",
   CHECK_FALSE(contains(e.out, "\nresult.json "));
 }
 
-TEST_CASE("--help marks --protocol required and names what --spacing takes", "[cli][labels]") {
+TEST_CASE("aecal --help marks --protocol required and names what --spacing takes", "[cli][labels]") {
   for (const char* command : {"collect", "simulate"}) {
     INFO(command);
     const Run h = aecal({command, "--help"});

@@ -82,8 +82,10 @@ std::string TimedTcp::readLine(std::chrono::milliseconds timeout, std::size_t ma
                           " bytes without a line end; the peer is not a UR dashboard server");
     }
     if (!socket_.is_open()) throw ConnectionError(device_ + ": not connected");
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-        deadline - std::chrono::steady_clock::now());
+    // Rounded up: truncating gave up to 1 ms before the deadline (the fault test's
+    // "waited at least the timeout" caught 299.9 ms for 300 ms).
+    const auto left =
+        std::chrono::ceil<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       throw TimeoutError(device_ + ": no reply line within " + seconds(timeout));
     }
