@@ -194,11 +194,12 @@ PyResult solve(const py::object& data, const std::string& solver, bool scale,
                const std::string& robust, double robust_scale, const std::string& frame,
                const py::object& init, const py::object& sigma, const std::string& outliers,
                const std::string& noise, int bootstrap, bool leave_one_out, std::uint64_t seed, double max_corner_sigma,
-               double max_rotation_sigma, double max_scale_ratio) {
+               double max_rotation_sigma, double max_scale_ratio, double max_noise_ratio) {
   aecal::SolveOptions o;
   o.gate.max_corner_sigma_mm = max_corner_sigma;
   o.gate.max_rotation_sigma_deg = max_rotation_sigma;
   o.gate.max_scale_ratio = max_scale_ratio;
+  o.gate.max_noise_ratio = max_noise_ratio;
   o.solver = solver;
   o.scale = scale;
   o.robust = robust;
@@ -471,6 +472,8 @@ PYBIND11_MODULE(aecal, m) {
             d["max_corner_sigma_mm"] = v.criteria.max_corner_sigma_mm;
             d["max_rotation_sigma_deg"] = v.criteria.max_rotation_sigma_deg;
             d["max_scale_ratio"] = v.criteria.max_scale_ratio;
+            d["noise_ratio"] = v.noise_ratio;
+            d["max_noise_ratio"] = v.criteria.max_noise_ratio;
             return d;
           },
           "The quality gate's verdict (docs/solvers.md): 'usable', 'marginal' or 'not usable', "
@@ -509,11 +512,13 @@ PYBIND11_MODULE(aecal, m) {
         py::arg("seed") = 1, py::arg("max_corner_sigma") = aecal::GateCriteria{}.max_corner_sigma_mm,
         py::arg("max_rotation_sigma") = aecal::GateCriteria{}.max_rotation_sigma_deg,
         py::arg("max_scale_ratio") = aecal::GateCriteria{}.max_scale_ratio,
+        py::arg("max_noise_ratio") = aecal::GateCriteria{}.max_noise_ratio,
         "Solves a data set (aecal.Dataset or a path) for X, with the options of 'aecal solve' "
         "(docs/cli.md). init: 'identity', 'closed-form', a result path, an aecal.Result or a "
         "(4, 4) array. sigma: (LAT, ELEV, AX) [mm] or 'LAT,ELEV,AX'. Returns an aecal.Result "
         "also when the data cannot determine X (result.observability.observable is False). "
-        "max_corner_sigma [mm], max_rotation_sigma [deg], max_scale_ratio: the quality gate's "
+        "max_corner_sigma [mm], max_rotation_sigma [deg], max_scale_ratio, max_noise_ratio: the "
+        "quality gate's "
         "bounds (result.gate).");
 
   py::class_<PyEvaluation>(m, "Evaluation",

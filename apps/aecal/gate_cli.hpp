@@ -13,7 +13,8 @@
 
 namespace aecal::cli {
 
-/// Adds --max-corner-sigma, --max-rotation-sigma and --max-scale-ratio, bound to `c`.
+/// Adds --max-corner-sigma, --max-rotation-sigma, --max-scale-ratio and --max-noise-ratio,
+/// bound to `c`.
 inline void addGateOptions(CLI::App* sub, GateCriteria& c) {
   sub->add_option("--max-corner-sigma", c.max_corner_sigma_mm,
                   "Quality gate: largest predicted image-corner 1-sigma [mm] of a usable X\n"
@@ -26,6 +27,10 @@ inline void addGateOptions(CLI::App* sub, GateCriteria& c) {
       ->capture_default_str();
   sub->add_option("--max-scale-ratio", c.max_scale_ratio,
                   "Quality gate: largest ratio of the estimated lateral and axial scales")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  sub->add_option("--max-noise-ratio", c.max_noise_ratio,
+                  "Quality gate: largest ratio of the noise the residuals show to --sigma's")
       ->check(CLI::Range(1.0, 1e6))
       ->capture_default_str();
 }

@@ -108,21 +108,25 @@ ojson gateToJson(const CalibrationResult& r) {
   return {{"max_corner_sigma_mm", r.gate.max_corner_sigma_mm},
           {"max_rotation_sigma_deg", r.gate.max_rotation_sigma_deg},
           {"max_scale_ratio", r.gate.max_scale_ratio},
+          {"max_noise_ratio", r.gate.max_noise_ratio},
           {"verdict", toString(v.level)},
           {"headline", v.headline},
           {"reasons", v.reasons},
           {"worst_corner_sigma_mm", detail::numberToJson(v.worst_corner_sigma_mm)},
-          {"rotation_sigma_deg", detail::numberToJson(v.rotation_sigma_deg)}};
+          {"rotation_sigma_deg", detail::numberToJson(v.rotation_sigma_deg)},
+          {"noise_ratio", detail::numberToJson(v.noise_ratio)}};
 }
 
 GateCriteria gateFromJson(const detail::JsonCursor& c) {
-  c.requireObject({"max_corner_sigma_mm", "max_rotation_sigma_deg", "max_scale_ratio", "verdict",
-                   "headline", "reasons", "worst_corner_sigma_mm", "rotation_sigma_deg"});
+  c.requireObject({"max_corner_sigma_mm", "max_rotation_sigma_deg", "max_scale_ratio",
+                   "max_noise_ratio", "verdict", "headline", "reasons", "worst_corner_sigma_mm",
+                   "rotation_sigma_deg", "noise_ratio"});
   GateCriteria g;
   if (const auto v = c.optionalMember("max_corner_sigma_mm")) g.max_corner_sigma_mm = v->finiteNumber();
   if (const auto v = c.optionalMember("max_rotation_sigma_deg"))
     g.max_rotation_sigma_deg = v->finiteNumber();
   if (const auto v = c.optionalMember("max_scale_ratio")) g.max_scale_ratio = v->finiteNumber();
+  if (const auto v = c.optionalMember("max_noise_ratio")) g.max_noise_ratio = v->finiteNumber();
   if (std::string why; !g.isValid(&why)) c.fail(why);
   return g;
 }

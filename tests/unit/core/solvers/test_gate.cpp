@@ -132,6 +132,29 @@ TEST_CASE("gate: implausible or non-positive scales are red, plausible ones pass
   CHECK(applyGate(r).level == GateLevel::Usable);
 }
 
+TEST_CASE("gate: residuals many times the stated noise are said first, and red") {
+  CalibrationResult r = solved(0.1, 0.001);
+  aecal::NoiseModelReport n;
+  n.model = "estimated";
+  n.stated_mm = Eigen::Vector3d(0.1, 0.3, 0.05);
+  n.used_mm = Eigen::Vector3d(0.9, 0.6, 0.45);  // ratios 9, 2, 9: within the default 10x
+  r.noise_model = n;
+  auto v = applyGate(r);
+  CHECK(v.level == GateLevel::Usable);
+  CHECK(v.noise_ratio == Approx(9.0).epsilon(1e-12));
+  r.noise_model->used_mm = Eigen::Vector3d(0.9, 0.6, 0.6);  // axial 0.6 / 0.05 = 12x
+  r.corner_sigma_mm = Eigen::Vector4d(0.5, 0.9, 0.2, 0.2);  // and a corner above its bound
+  v = applyGate(r);
+  CHECK(v.level == GateLevel::NotUsable);
+  // The poor data come first in the headline, before the corner bound they make meaningless.
+  CHECK(v.headline.rfind("NOT USABLE: the residuals say the image noise is 12x the stated "
+                         "sigmas (axial 0.6 vs 0.05 mm; bound 10x",
+                         0) == 0);
+  CHECK(mentions(v, "worst corner sigma 0.9 mm is above the bound 0.8 mm"));
+  r.gate.max_noise_ratio = 20;  // --max-noise-ratio 20: the noise ratio passes, the corner not
+  CHECK(applyGate(r).headline.rfind("NOT USABLE: worst corner sigma 0.9 mm", 0) == 0);
+}
+
 TEST_CASE("gate: a reader's warning makes a usable result amber and is shown") {
   CalibrationResult r = solved(0.1, 0.001);
   // A named string, not a literal pushed in place: GCC 12 -O3 misreads the inlined copy of a
@@ -158,4 +181,8 @@ TEST_CASE("gate: criteria outside their ranges are refused with the field named"
   g.max_scale_ratio = 0.9;
   CHECK_FALSE(g.isValid(&why));
   CHECK(why.find("max_scale_ratio") != std::string::npos);
+  g = {};
+  g.max_noise_ratio = 0.5;
+  CHECK_FALSE(g.isValid(&why));
+  CHECK(why.find("max_noise_ratio") != std::string::npos);
 }

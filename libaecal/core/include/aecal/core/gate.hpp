@@ -47,6 +47,7 @@ struct GateVerdict {
   std::vector<std::string> reasons;
   double worst_corner_sigma_mm = NAN;  ///< max of corner_sigma_mm; NaN without a covariance
   double rotation_sigma_deg = NAN;     ///< largest rotation 1-sigma of X; NaN without one
+  double noise_ratio = NAN;  ///< largest noise_model used / stated sigma; NaN without a model
   GateCriteria criteria;               ///< the bounds applied
 
   bool usable() const { return level != GateLevel::NotUsable; }
@@ -61,8 +62,9 @@ inline double rotationSigmaDeg(const Eigen::Matrix<double, 6, 6>& covariance_X) 
 }
 
 /// The gate (docs/solvers.md "The quality gate"). Red when the data cannot determine X, the
-/// solver did not converge, there is no covariance, a corner or rotation sigma is above its
-/// bound, or an estimated scale is implausible; amber when all pass but a sigma is above half
+/// solver did not converge, the residuals are many times the stated noise, there is no
+/// covariance, a corner or rotation sigma is above its bound, or an estimated scale is
+/// implausible; amber when all pass but a sigma is above half
 /// its bound or the result carries a data warning; green otherwise.
 inline GateVerdict applyGate(const CalibrationResult& r) {
   // Three significant digits: 0.81, 0.504, 21.8 (a bound and a value near it stay apart).
@@ -77,6 +79,28 @@ inline GateVerdict applyGate(const CalibrationResult& r) {
                   "); add poses with more varied rotations");
   } else if (!r.summary.converged) {
     red.push_back("the solver did not converge (" + r.summary.termination + ")");
+  }
+  // Poor data first: residuals many times the stated noise mean the sigmas below describe a
+  // fit to wrong data (docs/solvers.md "The quality gate").
+  if (r.noise_model) {
+    const NoiseModelReport& n = *r.noise_model;
+    const char* axes[] = {"lateral", "elevational", "axial"};
+    int worst = -1;
+    double q = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (n.stated_mm[k] > 0 && n.used_mm[k] / n.stated_mm[k] > q) {
+        q = n.used_mm[k] / n.stated_mm[k];
+        worst = k;
+      }
+    }
+    v.noise_ratio = q;
+    if (worst >= 0 && !(q <= g.max_noise_ratio)) {
+      red.push_back("the residuals say the image noise is " + num(q) + "x the stated sigmas (" +
+                    axes[worst] + " " + num(n.used_mm[worst]) + " vs " +
+                    num(n.stated_mm[worst]) + " mm; bound " + num(g.max_noise_ratio) +
+                    "x, --max-noise-ratio): the data are poor or mislabelled (units, frames, "
+                    "segmentation); check them, or give --sigma the noise you expect");
+    }
   }
   if (r.covariance_X && r.corner_sigma_mm) {
     v.worst_corner_sigma_mm = r.corner_sigma_mm->maxCoeff();

@@ -60,6 +60,11 @@ struct GateCriteria {
   /// scan-converted image has near-square pixels and an SOS error moves the axial scale by a
   /// few per cent; spacings 2x apart mean wrong units or a failed segmentation.
   double max_scale_ratio = 2.0;
+  /// Largest ratio of the noise the residuals show (NoiseModelReport::used_mm) to the stated
+  /// sigmas, per axis. The stated sigmas describe the AE's localisation (or what --sigma says);
+  /// the example data's residuals are 2.2x them, a poor data set's (6 mm RMS against 0.1 mm) 60x: 10x means
+  /// gross errors in units, frames or segmentation, not noise.
+  double max_noise_ratio = 10.0;
 
   /// True when every bound is a positive finite number (the scale ratio >= 1); otherwise `why`
   /// names the field.
@@ -73,7 +78,8 @@ struct GateCriteria {
                  "a finite number > 0 mm") &&
            check("max_rotation_sigma_deg", max_rotation_sigma_deg, max_rotation_sigma_deg > 0,
                  "a finite number > 0 deg") &&
-           check("max_scale_ratio", max_scale_ratio, max_scale_ratio >= 1, "a finite number >= 1");
+           check("max_scale_ratio", max_scale_ratio, max_scale_ratio >= 1, "a finite number >= 1") &&
+           check("max_noise_ratio", max_noise_ratio, max_noise_ratio >= 1, "a finite number >= 1");
   }
 };
 
