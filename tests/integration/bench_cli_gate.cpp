@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -154,4 +155,45 @@ TEST_CASE("gate: rotations rounded like a tracker's export solve, with a warning
   CHECK(contains(solved.out, "warning: "));
   CHECK(contains(solved.out, "recorded rotations were not orthonormal within 1e-06"));
   CHECK(contains(solved.out, "verdict: Usable, with care"));
+}
+
+TEST_CASE("gate: a poor data set is said to be poor first, and exits 5") {
+  Scratch d;
+  const std::string data = (d.path / "poor.csv").string();
+  REQUIRE(aecal({"simulate", "--protocol", "full", "--seed", "5", "-o", data}).status == 0);
+  // 5 mm of noise on every image point: ~50-100x the stated AE sigmas (0.1 / 0.05 mm lateral /
+  // axial), far beyond the 10x that --max-noise-ratio allows (docs/solvers.md).
+  std::istringstream in(slurp(data));
+  std::string line, text;
+  std::getline(in, line);
+  text = line + "\n";
+  std::vector<std::string> header;
+  {
+    std::stringstream h(line);
+    for (std::string f; std::getline(h, f, ',');) header.push_back(f);
+  }
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 5.0);
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string out;
+    std::size_t k = 0;
+    for (std::string f; std::getline(row, f, ','); ++k) {
+      if (header.at(k) == "p_x_mm" || header.at(k) == "p_z_mm") {
+        f = std::to_string(std::stod(f) + noise(rng));
+      }
+      out += (k ? "," : "") + f;
+    }
+    text += out + "\n";
+  }
+  std::ofstream(data) << text;
+  const Ran solved = aecal({"solve", data});
+  INFO(solved.out);
+  CHECK(solved.status == 5);
+  const std::size_t verdict =
+      solved.out.find("verdict: NOT USABLE: the residuals say the image noise is ");
+  CHECK(verdict != std::string::npos);
+  CHECK(verdict < solved.out.find("X = tool_T_image"));
+  CHECK(contains(solved.out, "x the stated sigmas"));
+  CHECK(contains(solved.out, "bound 10x, --max-noise-ratio"));
 }
