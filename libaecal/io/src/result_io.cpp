@@ -327,7 +327,20 @@ void writeResult(const CalibrationResult& result, const std::filesystem::path& p
       j[item.key()] = detail::convertJson<ojson>(item.value());
     }
   }
-  detail::writeTextFile(path, detail::prettyJson(j));
+  // Nothing is written that readResult would refuse (docs/formats.md "Bounds"): a diverged
+  // solve's 1e9 mm translation or NaN residual is an error now, not a file that is a dead end
+  // later for export, report and evaluate.
+  const std::string text = detail::prettyJson(j);
+  try {
+    (void)parseResult(text, path.string());
+  } catch (const ParseError& e) {
+    throw InvalidArgument(fmt::format(
+        "refusing to write {}: the result would not read back ({}); nothing was written. The "
+        "solve produced numbers outside what a calibration can be: check the data and solve "
+        "again",
+        path.string(), e.what()));
+  }
+  detail::writeTextFile(path, text);
 }
 
 CalibrationResult parseResult(std::string_view text, const std::string& source_name) {

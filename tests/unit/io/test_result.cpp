@@ -15,6 +15,7 @@ using namespace aecal;
 using nlohmann::json;
 using test::catchParseError;
 using test::sameBits;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -176,6 +177,21 @@ TEST_CASE("result: the gate's verdict is written for scripts and computed again 
   j.erase("gate");
   CHECK(io::resultFromJson(j, "memory").gate.max_corner_sigma_mm ==
         aecal::GateCriteria{}.max_corner_sigma_mm);
+}
+
+TEST_CASE("result: nothing is written that would not read back", "[io][result]") {
+  test::ScratchDir dir("result_bounds");
+  CalibrationResult r = fullResult();
+  // A diverged solve: X 1e9 mm away, beyond the reader's 1e6 mm bound on lengths.
+  r.tool_T_image.translation().x() = 1e9;
+  const fs::path out = dir / "r.json";
+  CHECK_THROWS_WITH(io::writeResult(r, out),
+                    Catch::Contains("refusing to write") && Catch::Contains("would not read back") &&
+                        Catch::Contains("translation"));
+  CHECK_FALSE(fs::exists(out));
+  r = fullResult();
+  io::writeResult(r, out);  // the same result within the bounds is written
+  CHECK(fs::exists(out));
 }
 
 TEST_CASE("result: extra keys are merged and ignored when read", "[io][result]") {
