@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -31,6 +32,32 @@ struct Ran {
 Ran aecal(const std::vector<std::string>& args) {
   const aecal_cli_test::Run r = aecal_cli_test::aecal(args);
   return {r.status, r.out + r.err};
+}
+
+/// Rewrites the CSV data set `path` in place: every field of a column for which `edit(name,
+/// value)` returns a value gets it (std::nullopt keeps the field).
+template <class Edit>
+void editColumns(const std::string& path, Edit edit) {
+  std::istringstream in(slurp(path));
+  std::string line;
+  std::getline(in, line);
+  std::string text = line + "\n";
+  std::vector<std::string> header;
+  {
+    std::stringstream h(line);
+    for (std::string f; std::getline(h, f, ',');) header.push_back(f);
+  }
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string out;
+    std::size_t k = 0;
+    for (std::string f; std::getline(row, f, ','); ++k) {
+      if (const std::optional<std::string> v = edit(header.at(k), f)) f = *v;
+      out += (k ? "," : "") + f;
+    }
+    text += out + "\n";
+  }
+  std::ofstream(path) << text;
 }
 
 /// Six targets 2 deg off the start about each axis: the data determine X, but loosely.
@@ -124,31 +151,15 @@ TEST_CASE("gate: rotations rounded like a tracker's export solve, with a warning
   REQUIRE(aecal({"simulate", "--protocol", "full", "--seed", "3", "-o", data}).status == 0);
   // Round every rotation entry to 3 decimals, as an optical tracker's export might: |R^T R - I|
   // then reaches ~1e-3, beyond the 1e-6 of an exact rotation and within the 1e-2 projected.
-  std::istringstream in(slurp(data));
-  std::string line, text;
-  std::getline(in, line);
-  text = line + "\n";
-  std::vector<std::string> header;
-  {
-    std::stringstream h(line);
-    for (std::string f; std::getline(h, f, ',');) header.push_back(f);
-  }
-  while (std::getline(in, line)) {
-    std::stringstream row(line);
-    std::string out;
-    std::size_t k = 0;
-    for (std::string f; std::getline(row, f, ','); ++k) {
-      if (header.at(k).size() == 3 && header[k][0] == 'r' &&
-          std::isdigit(static_cast<unsigned char>(header[k][1]))) {
-        char b[32];
-        std::snprintf(b, sizeof b, "%.3f", std::stod(f));
-        f = b;
-      }
-      out += (k ? "," : "") + f;
-    }
-    text += out + "\n";
-  }
-  std::ofstream(data) << text;
+  editColumns(data,
+              [](const std::string& name, const std::string& v) -> std::optional<std::string> {
+                if (name.size() != 3 || name[0] != 'r' ||
+                    !std::isdigit(static_cast<unsigned char>(name[1])))
+                  return std::nullopt;
+                char b[32];
+                std::snprintf(b, sizeof b, "%.3f", std::stod(v));
+                return std::string(b);
+              });
   const Ran solved = aecal({"solve", data});
   INFO(solved.out);
   CHECK(solved.status == 0);
@@ -163,30 +174,13 @@ TEST_CASE("gate: a poor data set is said to be poor first, and exits 5") {
   REQUIRE(aecal({"simulate", "--protocol", "full", "--seed", "5", "-o", data}).status == 0);
   // 5 mm of noise on every image point: ~50-100x the stated AE sigmas (0.1 / 0.05 mm lateral /
   // axial), far beyond the 10x that --max-noise-ratio allows (docs/solvers.md).
-  std::istringstream in(slurp(data));
-  std::string line, text;
-  std::getline(in, line);
-  text = line + "\n";
-  std::vector<std::string> header;
-  {
-    std::stringstream h(line);
-    for (std::string f; std::getline(h, f, ',');) header.push_back(f);
-  }
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 5.0);
-  while (std::getline(in, line)) {
-    std::stringstream row(line);
-    std::string out;
-    std::size_t k = 0;
-    for (std::string f; std::getline(row, f, ','); ++k) {
-      if (header.at(k) == "p_x_mm" || header.at(k) == "p_z_mm") {
-        f = std::to_string(std::stod(f) + noise(rng));
-      }
-      out += (k ? "," : "") + f;
-    }
-    text += out + "\n";
-  }
-  std::ofstream(data) << text;
+  editColumns(data,
+              [&](const std::string& name, const std::string& v) -> std::optional<std::string> {
+                if (name != "p_x_mm" && name != "p_z_mm") return std::nullopt;
+                return std::to_string(std::stod(v) + noise(rng));
+              });
   const Ran solved = aecal({"solve", data});
   INFO(solved.out);
   CHECK(solved.status == 5);
