@@ -82,6 +82,7 @@ void BM_GradientDescentToAutoCost(benchmark::State& state) {
   probe.max_iterations = 200000;
   probe.gradient_tolerance = 0;
   probe.function_tolerance = 0;
+  probe.optimum_tolerance = 0;  // GD's own steps only, as the paper's solver takes them
   const aecal::CalibrationResult full = aecal::solveGradientDescent(d.observations, X0, probe);
   const auto& h = full.summary.cost_history;
   std::size_t k = 0;
