@@ -9,6 +9,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "aecal_test/fuzz_seeds.hpp"
 #include "fuzz/journal_parser_invariants.hpp"
 
 namespace {
@@ -19,20 +20,7 @@ std::string check(const std::string& bytes) {
 }  // namespace
 
 TEST_CASE("journal fuzz properties hold on the seeds and all their prefixes", "[collect][fuzz]") {
-  std::size_t files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(AECAL_JOURNAL_FUZZ_CORPUS_DIR)) {
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    INFO(entry.path().filename().string());
-    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
-    for (std::size_t n = 0; n <= bytes.size(); n += step) {
-      INFO("prefix " << n);
-      REQUIRE(check(bytes.substr(0, n)) == "");
-    }
-    REQUIRE(check(bytes) == "");
-    ++files;
-  }
-  CHECK(files >= 4);
+  CHECK(aecal::test::checkSeedPrefixes(AECAL_JOURNAL_FUZZ_CORPUS_DIR, check) >= 4);
 }
 
 TEST_CASE("journal fuzz seeds: a good one parses, a damaged one fails at its line",

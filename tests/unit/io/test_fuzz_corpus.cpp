@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "aecal_test/fuzz_seeds.hpp"
 #include "fuzz/io_parser_invariants.hpp"
 #include "fuzz/teach_parser_invariants.hpp"
 
@@ -31,16 +32,7 @@ TEST_CASE("io fuzz properties hold on the seed corpus", "[io][fuzz]") {
 
 TEST_CASE("io fuzz properties on truncations of the seeds", "[io][fuzz]") {
   // Every prefix of a seed is a plausible damaged file: properties must hold for all of them.
-  for (const auto& entry : std::filesystem::directory_iterator(AECAL_IO_FUZZ_CORPUS_DIR)) {
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    INFO(entry.path().filename().string());
-    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
-    for (std::size_t n = 0; n <= bytes.size(); n += step) {
-      INFO("prefix " << n);
-      REQUIRE(check(bytes.substr(0, n)) == "");
-    }
-  }
+  CHECK(aecal::test::checkSeedPrefixes(AECAL_IO_FUZZ_CORPUS_DIR, check) >= 8);
 }
 
 TEST_CASE("io fuzz location check is not vacuous", "[io][fuzz]") {
@@ -52,19 +44,9 @@ TEST_CASE("io fuzz location check is not vacuous", "[io][fuzz]") {
 }
 
 TEST_CASE("teach fuzz properties hold on the seeds and all their prefixes", "[io][fuzz]") {
-  std::size_t files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(AECAL_IO_TEACH_FUZZ_CORPUS_DIR)) {
-    std::ifstream in(entry.path(), std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    INFO(entry.path().filename().string());
-    const std::size_t step = std::max<std::size_t>(1, bytes.size() / 97);
-    for (std::size_t n = 0; n <= bytes.size(); n += step) {
-      INFO("prefix " << n);
-      const std::string prefix = bytes.substr(0, n);
-      REQUIRE(aecal::io::fuzz::checkTeachInvariants(
-                  reinterpret_cast<const std::uint8_t*>(prefix.data()), prefix.size()) == "");
-    }
-    ++files;
-  }
-  CHECK(files >= 4);
+  const auto teach = [](const std::string& bytes) {
+    return aecal::io::fuzz::checkTeachInvariants(
+        reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+  };
+  CHECK(aecal::test::checkSeedPrefixes(AECAL_IO_TEACH_FUZZ_CORPUS_DIR, teach) >= 4);
 }
