@@ -25,12 +25,14 @@ struct TcSample {
   /// Image-y offset of the probe from the observation's recorded pose [mm] (aecal collect
   /// writes it so; docs/formats.md).
   double y_mm = 0;
-  int tc = 0;       ///< counts above threshold
+  int tc = 0;  ///< counts above threshold
 };
 
 /// One static observation: the tooltip pose and where the AE appears in the image.
 struct Observation {
-  /// Tooltip pose in the robot base (B in B X p = P) [mm].
+  /// Tooltip pose in the robot base (B in B X p = P) [mm]. A collection records the pose on
+  /// the fitted TC peak: the robot's report moved along image y by at most 0.3 mm
+  /// (docs/collect.md "Search while moving").
   Eigen::Isometry3d base_T_tool = Eigen::Isometry3d::Identity();
   /// AE in the image frame, (x, 0, z); y is elevational and 0 for an in-plane point.
   /// Unit given by Dataset::unit.
@@ -50,6 +52,10 @@ struct Observation {
   /// averaged while the arm was still, when a tracker was recorded (aecal collect --tracker;
   /// docs/collect.md "Tracked marker"). `aecal solve --pose tracker` uses it as B.
   std::optional<Eigen::Isometry3d> tracker_T_marker;
+  /// The tooltip pose as the robot reported it for the recorded frame, before any move onto
+  /// the fitted peak [mm], when the collection recorded it (no data lost: base_T_tool is
+  /// derived from it). Not used by the solvers.
+  std::optional<Eigen::Isometry3d> reported_base_T_tool = std::nullopt;
 };
 
 /// Ground truth, known only in simulation (or from an independent measurement).

@@ -143,6 +143,16 @@ class Robot {
   /// True while the move begun by startMove runs; false once it ended or was stopped (state()
   /// says whether a stop or a fault ended it).
   virtual bool moveInProgress() { return false; }
+  /// The pose the controller reported at time `t_s`, on the clock that stamps this process's
+  /// sensor readings (AeReading::t_s: the reader's Clock; steady_clock seconds by default),
+  /// interpolated between the stream's samples. A reading taken while the arm moves is paired
+  /// with where the arm was when the reading was taken (docs/collect.md "Search while moving").
+  /// nullopt when this robot keeps no stamped history (the default: use pose()) or `t_s` is
+  /// outside the history it keeps.
+  virtual std::optional<Eigen::Isometry3d> poseAt(double t_s) {
+    (void)t_s;
+    return std::nullopt;
+  }
   /// Stop any motion now (decelerating). Never throws.
   virtual void stop() noexcept = 0;
   /// Controller state.

@@ -6,6 +6,7 @@
 /// Robot interface gains is forwarded by all of them at once.
 
 #include <chrono>
+#include <optional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -29,6 +30,7 @@ class ForwardingRobot : public Robot {
   }
   bool supportsStartMove() const override { return robot_.supportsStartMove(); }
   bool moveInProgress() override { return robot_.moveInProgress(); }
+  std::optional<Eigen::Isometry3d> poseAt(double t_s) override { return robot_.poseAt(t_s); }
   void stop() noexcept override { robot_.stop(); }
   RobotState state() override { return robot_.state(); }
   /// The wrapped robot's name (messages name the real device).
