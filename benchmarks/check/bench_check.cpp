@@ -10,7 +10,8 @@
 //
 // --no-parent-data checks with the stored covariance blocks as independent (what a check does
 // without the parent's data set) instead of the joint covariance from the data set.
-// BENCH_CHECK_DEBUG=1 prints each check's test on stderr.
+// AECAL_BENCH_VERBOSE=1 prints each check's test on stderr (as bench_collect and bench_adaptive
+// print their details; docs/benchmarks.md "Recheck of a calibration").
 //
 //   bench_check [--runs N] [--poses N] [--remount-mm MM] [--remount-deg DEG] [--no-parent-data]
 //               [--journal-dir DIR]
@@ -73,7 +74,7 @@ CheckNumbers check(sim::World& w, const CheckPrior& prior, const CollectOptions&
     return n;
   }
   n.verdict = run.outcome->verdict;
-  if (std::getenv("BENCH_CHECK_DEBUG"))
+  if (std::getenv("AECAL_BENCH_VERBOSE"))
     std::fprintf(stderr, "T %.1f thr %.1f k %zu dof %.1f p %.3g power %.3f lambda %.1f joint %d\n",
                  run.outcome->test.statistic, run.outcome->test.threshold, run.outcome->test.k,
                  run.outcome->test.dof, run.outcome->test.p_value, run.outcome->test.power,
