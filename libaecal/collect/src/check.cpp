@@ -494,6 +494,7 @@ CheckRun runCheck(Session& session, const CheckPrior& prior, const CheckOptions&
   const JournalContents c = readJournal(session.journalPath());
   if (c.origin) run.observations.push_back(c.origin->observation);
   for (const Observation& o : run.session.dataset.observations) run.observations.push_back(o);
+  keepReportedPosesIfAll(run.observations);  // the origin's too (docs/formats.md)
   run.outcome = evaluateCheck(run.observations, prior, options, gate);
   return run;
 }

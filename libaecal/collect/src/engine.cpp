@@ -150,6 +150,9 @@ struct Collector::Impl {
     /// The pose to record (a sweep's frame, moved onto the fitted peak); none: the averaged
     /// pose where the probe stopped, moved onto the peak.
     std::optional<Eigen::Isometry3d> pose;
+    /// A sweep's frame pose as the robot reported it, before onPeak (kept in the observation,
+    /// docs/collect.md "Search while moving"); none with `pose`.
+    std::optional<Eigen::Isometry3d> reported;
   };
   SearchResult searchHere(const Eigen::Isometry3d& start_cmd, double gap_mm, double depth_mm,
                           const std::string& where, const SearchOptions& search_options) {
@@ -168,7 +171,7 @@ struct Collector::Impl {
     if (out.record_frame >= 0) {
       const EngineAxis::Frame& f = axis.frame(out.record_frame);
       const Eigen::Isometry3d on_peak = onPeak(f.pose, out);
-      return {std::move(out), f.reading, on_peak};
+      return {std::move(out), f.reading, on_peak, f.pose};
     }
     std::vector<AeReading> frames = axis.readingsHere();
     for (int k = static_cast<int>(frames.size()); k < std::max(1, opt.record_reads); ++k)
@@ -180,7 +183,7 @@ struct Collector::Impl {
     if (lit.empty()) lit = frames;
     std::sort(lit.begin(), lit.end(),
               [](const AeReading& a, const AeReading& b) { return a.dly_samples < b.dly_samples; });
-    return {std::move(out), lit[lit.size() / 2], std::nullopt};
+    return {std::move(out), lit[lit.size() / 2], std::nullopt, std::nullopt};
   }
 
   /// The probe pose moved along image y (with the planning X) from where the search left the
@@ -211,7 +214,10 @@ struct Collector::Impl {
     JournalObservation jo;
     jo.target = target;
     Observation& ob = jo.observation;
-    ob.base_T_tool = sr.pose ? *sr.pose : onPeak(dev.averagedPose(), sr.outcome);
+    // The robot's report for the recorded frame is kept beside the pose moved onto the peak
+    // (no data lost; docs/collect.md "Search while moving").
+    ob.reported_base_T_tool = sr.reported ? *sr.reported : dev.averagedPose();
+    ob.base_T_tool = sr.pose ? *sr.pose : onPeak(*ob.reported_base_T_tool, sr.outcome);
     ob.reading = sr.reading;
     ob.ae_sensitivity = sens.level();  // the search read its whole profile at this setting
     const double t_record = clock.nowS();
@@ -252,6 +258,7 @@ struct Collector::Impl {
     if (sr.pose || recordedS(sr.outcome) != sr.outcome.s_best_mm) {
       dev.move(ob.base_T_tool);
       ob.base_T_tool = dev.averagedPose();
+      ob.reported_base_T_tool = ob.base_T_tool;  // recorded at rest where the arm reports it
       std::vector<AeReading> lit;
       for (int k = 0; k < std::max(3, opt.record_reads); ++k)
         if (const AeReading r = dev.readValid(); r.tc > 0) lit.push_back(r);

@@ -100,6 +100,20 @@ auto fromIo(F&& decode) {
   }
 }
 
+/// The observation's optional poses beside base_T_tool, each in the journal's pose layout when
+/// recorded (as the data set's pose groups, docs/formats.md "Tracker poses", "Reported poses").
+struct OptionalPose {
+  const char* key;
+  std::optional<Eigen::Isometry3d> Observation::*pose;
+};
+constexpr OptionalPose kOptionalPoses[] = {
+    // The tracked marker's pose (docs/collect.md "Tracked marker").
+    {"tracker_T_marker", &Observation::tracker_T_marker},
+    // The robot's report before the move onto the fitted peak (docs/collect.md "Search while
+    // moving").
+    {"reported_base_T_tool", &Observation::reported_base_T_tool},
+};
+
 json observationToJson(const JournalObservation& o, const char* type) {
   const Observation& ob = o.observation;
   json profile = json::array();
@@ -122,9 +136,8 @@ json observationToJson(const JournalObservation& o, const char* type) {
               {"estimate_used", o.cost.estimate_used}}}};
   if (ob.reading) j["reading"] = readingToJson(*ob.reading);
   if (ob.ae_sensitivity) j["ae_sensitivity"] = *ob.ae_sensitivity;
-  // The tracked marker's pose (docs/collect.md "Tracked marker"), when one was recorded.
-  if (ob.tracker_T_marker)
-    j["tracker_T_marker"] = io::poseToJson(*ob.tracker_T_marker, io::Layout::Journal);
+  for (const OptionalPose& p : kOptionalPoses)
+    if (ob.*p.pose) j[p.key] = io::poseToJson(*(ob.*p.pose), io::Layout::Journal);
   return j;
 }
 
@@ -153,12 +166,13 @@ JournalObservation observationFromJson(const json& j) {
       throw InvalidArgument("ae_sensitivity: must be a finite number (the AE board's setting)");
     ob.ae_sensitivity = v.get<double>();
   }
-  if (j.contains("tracker_T_marker")) {
-    ob.tracker_T_marker = poseFromJson(j.at("tracker_T_marker"), "tracker_T_marker");
+  for (const OptionalPose& p : kOptionalPoses) {  // absent in journals written before them
+    if (!j.contains(p.key)) continue;
+    const Eigen::Isometry3d T = poseFromJson(j.at(p.key), p.key);
     for (int k = 0; k < 3; ++k)
-      if (const std::string p = bounds::lengthProblem(ob.tracker_T_marker->translation()(k));
-          !p.empty())
-        throw InvalidArgument("tracker_T_marker translation: " + p);
+      if (const std::string why = bounds::lengthProblem(T.translation()(k)); !why.empty())
+        throw InvalidArgument(std::string(p.key) + " translation: " + why);
+    ob.*p.pose = T;
   }
   const json& c = j.at("search");
   o.cost.strategy = c.at("strategy").get<std::string>();
@@ -536,7 +550,16 @@ Dataset datasetFromJournal(const JournalContents& contents, const std::string& j
   d.provenance = "aecal collect journal " + journal_name + " (protocol " + contents.protocol.name +
                  ", strategy " + contents.strategy + ")";
   for (const auto& o : contents.observations) d.observations.push_back(o.observation);
+  keepReportedPosesIfAll(d.observations);
   return d;
+}
+
+void keepReportedPosesIfAll(std::vector<Observation>& observations) {
+  const bool all = std::all_of(observations.begin(), observations.end(), [](const Observation& o) {
+    return o.reported_base_T_tool.has_value();
+  });
+  if (all) return;
+  for (Observation& o : observations) o.reported_base_T_tool.reset();
 }
 
 }  // namespace aecal::collect

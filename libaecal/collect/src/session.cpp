@@ -42,6 +42,7 @@ Dataset collectedDataset(const std::vector<Observation>& observations, const Pro
   c.strategy = strategy;
   Dataset d = datasetFromJournal(c, journal_name);
   d.observations = observations;
+  keepReportedPosesIfAll(d.observations);  // as datasetFromJournal's
   return d;
 }
 

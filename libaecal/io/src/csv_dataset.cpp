@@ -3,6 +3,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <iterator>
 #include <map>
 
 #include <fmt/format.h>
@@ -41,7 +42,9 @@ enum Column : int {
   kReadingTime,
   kAeSensitivity,
   kTags,
-  // The tracker group (docs/formats.md "Tracker poses"): tracker_T_marker, all or none.
+  // The pose groups (detail::kPoseGroups, in that order), twelve columns each as tx_mm..r33:
+  // tracker_T_marker (docs/formats.md "Tracker poses"), reported_base_T_tool ("Reported
+  // poses"). All or none per group.
   kTrkTx,
   kTrkTy,
   kTrkTz,
@@ -54,8 +57,30 @@ enum Column : int {
   kTrkR31,
   kTrkR32,
   kTrkR33,
+  kRepTx,
+  kRepTy,
+  kRepTz,
+  kRepR11,
+  kRepR12,
+  kRepR13,
+  kRepR21,
+  kRepR22,
+  kRepR23,
+  kRepR31,
+  kRepR32,
+  kRepR33,
   kColumnCount
 };
+
+constexpr std::size_t kPoseGroupCount = std::size(detail::kPoseGroups);
+constexpr int kGroupColumns = 12;  ///< tx, ty, tz, r11 .. r33
+static_assert(kColumnCount == kTrkTx + kGroupColumns * static_cast<int>(kPoseGroupCount),
+              "one column group per detail::kPoseGroups entry");
+
+/// The first (tx_mm) column of pose group `g`; ty, tz, r11 .. r33 follow it.
+constexpr Column groupFirst(std::size_t g) {
+  return static_cast<Column>(kTrkTx + kGroupColumns * static_cast<int>(g));
+}
 
 constexpr std::array<const char*, kColumnCount> kNames = {
     "time_s", "tx_mm",  "ty_mm",       "tz_mm", "r11", "r12",         "r13",
@@ -63,11 +88,17 @@ constexpr std::array<const char*, kColumnCount> kNames = {
     "p_z",    "ntotal", "dly_samples", "es",    "tc",  "reading_t_s", "ae_sensitivity", "tags",
     "tracker_tx_mm", "tracker_ty_mm", "tracker_tz_mm", "tracker_r11", "tracker_r12",
     "tracker_r13", "tracker_r21", "tracker_r22", "tracker_r23", "tracker_r31", "tracker_r32",
-    "tracker_r33"};
+    "tracker_r33", "reported_tx_mm", "reported_ty_mm", "reported_tz_mm", "reported_r11",
+    "reported_r12", "reported_r13", "reported_r21", "reported_r22", "reported_r23",
+    "reported_r31", "reported_r32", "reported_r33"};
 
-constexpr const char* kTrackerHeader =
-    "tracker_tx_mm,tracker_ty_mm,tracker_tz_mm,tracker_r11,tracker_r12,tracker_r13,"
-    "tracker_r21,tracker_r22,tracker_r23,tracker_r31,tracker_r32,tracker_r33";
+/// Pose group `g`'s twelve column names, comma-separated, in the writer's order.
+std::string groupHeader(std::size_t g) {
+  std::string h;
+  for (int k = 0; k < kGroupColumns; ++k)
+    h.append(k ? "," : "").append(kNames[static_cast<std::size_t>(groupFirst(g) + k)]);
+  return h;
+}
 
 constexpr std::array<Column, 14> kRequired = {kTx,  kTy,  kTz,  kR11, kR12, kR13, kR21,
                                               kR22, kR23, kR31, kR32, kR33, kPx,  kPz};
@@ -78,10 +109,12 @@ std::string pName(Column c, PointUnit unit) {
 }
 
 std::string expectedHeader(PointUnit unit) {
-  return fmt::format(
+  std::string h = fmt::format(
       "time_s,tx_mm,ty_mm,tz_mm,r11,r12,r13,r21,r22,r23,r31,r32,r33,{},{}"
-      "[,ntotal,dly_samples,es,tc,reading_t_s][,ae_sensitivity][,tags][,{}]",
-      pName(kPx, unit), pName(kPz, unit), kTrackerHeader);
+      "[,ntotal,dly_samples,es,tc,reading_t_s][,ae_sensitivity][,tags]",
+      pName(kPx, unit), pName(kPz, unit));
+  for (std::size_t g = 0; g < kPoseGroupCount; ++g) h.append("[,").append(groupHeader(g)) += ']';
+  return h;
 }
 
 struct Field {
@@ -166,6 +199,7 @@ class CsvReader {
   /// The column's range (aecal/core/bounds.hpp); rotation entries are bounded by the
   /// orthonormality check, ES by ntotal (checked in row()).
   static std::string boundProblem(Column c, double v) {
+    if (c >= kTrkTx && (c - kTrkTx) % kGroupColumns < 3) return bounds::lengthProblem(v);
     switch (c) {
       case kTime:
       case kReadingTime:
@@ -173,9 +207,6 @@ class CsvReader {
       case kTx:
       case kTy:
       case kTz:
-      case kTrkTx:
-      case kTrkTy:
-      case kTrkTz:
       case kPx:
       case kPz:
         return bounds::lengthProblem(v);
@@ -266,16 +297,18 @@ class CsvReader {
         }
       }
     }
-    bool any_tracker = false;
-    for (int c = kTrkTx; c <= kTrkR33; ++c)
-      any_tracker = any_tracker || has(static_cast<Column>(c));
-    if (any_tracker) {
-      for (int c = kTrkTx; c <= kTrkR33; ++c) {
+    for (std::size_t g = 0; g < kPoseGroupCount; ++g) {
+      bool any = false;
+      for (int k = 0; k < kGroupColumns; ++k) any = any || has(groupFirst(g) + k);
+      if (!any) continue;
+      for (int k = 0; k < kGroupColumns; ++k) {
+        const std::size_t c = static_cast<std::size_t>(groupFirst(g) + k);
         if (!has(static_cast<Column>(c))) {
           fail(line.number, 1,
-               fmt::format("missing column '{}': the tracker columns {} go together "
-                           "(docs/formats.md \"Tracker poses\")",
-                           kNames[static_cast<std::size_t>(c)], kTrackerHeader));
+               fmt::format("missing column '{}': the {} columns {} go together "
+                           "(docs/formats.md \"{}\")",
+                           kNames[c], detail::kPoseGroups[g].prefix, groupHeader(g),
+                           detail::kPoseGroups[g].section));
         }
       }
     }
@@ -284,6 +317,7 @@ class CsvReader {
   }
 
   bool has(Column c) const { return index_[static_cast<std::size_t>(c)] >= 0; }
+  bool has(int c) const { return has(static_cast<Column>(c)); }
 
   /// Rotations projected to SO(3) so far (docs/formats.md "Recorded rotations").
   const detail::RotationRepairs& repairs() const { return repairs_; }
@@ -328,7 +362,8 @@ class CsvReader {
     // The AE board's setting (docs/formats.md): empty on a row without one.
     if (has(kAeSensitivity) && !at(kAeSensitivity).text.empty())
       ob.ae_sensitivity = number(at(kAeSensitivity), line.number, kAeSensitivity);
-    if (has(kTrkTx)) ob.tracker_T_marker = trackerPose(at, line);
+    for (std::size_t g = 0; g < kPoseGroupCount; ++g)
+      if (has(groupFirst(g))) ob.*detail::kPoseGroups[g].pose = groupPose(g, at, line);
     if (has(kNtotal)) {
       std::vector<Column> reading{kNtotal, kDly, kEs, kTc};
       if (has(kReadingTime)) reading.push_back(kReadingTime);
@@ -357,38 +392,43 @@ class CsvReader {
     return withTags(ob, f, line);
   }
 
-  /// Rotations of the tracker columns projected so far (their own warning: a tracker's export
-  /// rounds, the robot's need not).
-  const detail::RotationRepairs& trackerRepairs() const { return tracker_repairs_; }
+  /// Rotations of pose group g's columns projected so far (their own warning: a tracker's
+  /// export rounds, the robot's need not).
+  const detail::RotationRepairs& groupRepairs(std::size_t g) const { return group_repairs_[g]; }
 
  private:
-  /// The row's tracker_T_marker: all twelve columns filled (a data set with the group has a
-  /// tracker pose on every row, docs/formats.md "Tracker poses").
+  /// The row's pose of group `g` (detail::kPoseGroups): all twelve columns filled (a data set
+  /// with the group has its pose on every row, docs/formats.md "Tracker poses").
   template <class At>
-  Eigen::Isometry3d trackerPose(const At& at, const Line& line) {
-    for (int c = kTrkTx; c <= kTrkR33; ++c) {
-      const Column col = static_cast<Column>(c);
+  Eigen::Isometry3d groupPose(std::size_t g, const At& at, const Line& line) {
+    const detail::PoseGroup& group = detail::kPoseGroups[g];
+    const Column first = groupFirst(g);
+    for (int k = 0; k < kGroupColumns; ++k) {
+      const Column col = static_cast<Column>(first + k);
       if (at(col).text.empty()) {
         fail(line.number, at(col).column,
-             fmt::format("column '{}' is empty: a data set with the tracker columns has a "
-                         "tracker pose on every row (docs/formats.md \"Tracker poses\"); drop "
-                         "the rows without one, or the tracker columns",
-                         kNames[static_cast<std::size_t>(c)]));
+             fmt::format("column '{}' is empty: a data set with the {} columns has a {} on "
+                         "every row (docs/formats.md \"{}\"); drop the rows without one, or "
+                         "the {} columns",
+                         kNames[static_cast<std::size_t>(col)], group.prefix, group.noun,
+                         group.section, group.prefix));
       }
     }
     Eigen::Matrix3d R;
     for (int k = 0; k < 9; ++k) {
-      const Column c = static_cast<Column>(kTrkR11 + k);
+      const Column c = static_cast<Column>(first + 3 + k);
       R(k / 3, k % 3) = number(at(c), line.number, c);
     }
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     for (int k = 0; k < 3; ++k) {
-      const Column c = static_cast<Column>(kTrkTx + k);
+      const Column c = static_cast<Column>(first + k);
       T.translation()(k) = number(at(c), line.number, c);
     }
-    if (const std::string p = detail::projectRecordedRotation(R, rows_ - 1, tracker_repairs_);
+    if (const std::string p = detail::projectRecordedRotation(R, rows_ - 1, group_repairs_[g]);
         !p.empty()) {
-      fail(line.number, at(kTrkR11).column, "columns tracker_r11..tracker_r33: " + p);
+      const Column r11 = static_cast<Column>(first + 3);
+      fail(line.number, at(r11).column,
+           fmt::format("columns {}_r11..{}_r33: {}", group.prefix, group.prefix, p));
     }
     T.linear() = R;
     return T;
@@ -418,7 +458,7 @@ class CsvReader {
   std::string file_;
   std::size_t rows_ = 0;  ///< data rows read so far (the observation index)
   detail::RotationRepairs repairs_;
-  detail::RotationRepairs tracker_repairs_;
+  detail::RotationRepairs group_repairs_[kPoseGroupCount];
   std::array<int, kColumnCount> index_{};
   std::size_t field_count_ = 0;
   std::string px_name_, pz_name_;
@@ -429,12 +469,14 @@ class CsvReader {
 void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_path,
                      const std::filesystem::path& sidecar_path) {
   detail::validateForWrite(dataset);
-  bool any_reading = false, any_tags = false, any_sensitivity = false, any_tracker = false;
+  bool any_reading = false, any_tags = false, any_sensitivity = false;
+  bool any_group[kPoseGroupCount] = {};  // then on all observations (validated)
   for (const Observation& ob : dataset.observations) {
     any_reading = any_reading || ob.reading.has_value();
     any_sensitivity = any_sensitivity || ob.ae_sensitivity.has_value();
     any_tags = any_tags || !ob.tags.empty();
-    any_tracker = any_tracker || ob.tracker_T_marker.has_value();  // then on all (validated)
+    for (std::size_t g = 0; g < kPoseGroupCount; ++g)
+      any_group[g] = any_group[g] || (ob.*detail::kPoseGroups[g].pose).has_value();
   }
   std::string csv =
       fmt::format("time_s,tx_mm,ty_mm,tz_mm,r11,r12,r13,r21,r22,r23,r31,r32,r33,{},{}",
@@ -442,7 +484,8 @@ void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_pa
   if (any_reading) csv += ",ntotal,dly_samples,es,tc,reading_t_s";
   if (any_sensitivity) csv += ",ae_sensitivity";
   if (any_tags) csv += ",tags";
-  if (any_tracker) csv.append(1, ',').append(kTrackerHeader);
+  for (std::size_t g = 0; g < kPoseGroupCount; ++g)
+    if (any_group[g]) csv.append(1, ',').append(groupHeader(g));
   csv += '\n';
   const auto num = [](double v) { return detail::formatDouble(v); };
   detail::ojson profiles = detail::ojson::array();
@@ -473,8 +516,9 @@ void writeDatasetCsv(const Dataset& dataset, const std::filesystem::path& csv_pa
       csv += ",";
       for (std::size_t k = 0; k < ob.tags.size(); ++k) csv.append(k ? ";" : "").append(ob.tags[k]);
     }
-    if (any_tracker) {
-      const Eigen::Matrix4d M = ob.tracker_T_marker->matrix();
+    for (std::size_t g = 0; g < kPoseGroupCount; ++g) {
+      if (!any_group[g]) continue;
+      const Eigen::Matrix4d M = (ob.*detail::kPoseGroups[g].pose)->matrix();
       for (int k = 0; k < 3; ++k) field(num(M(k, 3)));
       for (int k = 0; k < 9; ++k) field(num(M(k / 3, k % 3)));
     }
@@ -545,9 +589,11 @@ Dataset parseDatasetCsv(std::string_view text, std::string_view side_text,
   if (std::string w = reader.repairs().warning(csv_name); !w.empty()) {
     d.warnings.push_back(std::move(w));
   }
-  if (std::string w = reader.trackerRepairs().warning(csv_name + " (tracker columns)");
-      !w.empty()) {
-    d.warnings.push_back(std::move(w));
+  for (std::size_t g = 0; g < kPoseGroupCount; ++g) {
+    if (std::string w = reader.groupRepairs(g).warning(
+            fmt::format("{} ({} columns)", csv_name, detail::kPoseGroups[g].prefix));
+        !w.empty())
+      d.warnings.push_back(std::move(w));
   }
 
   if (const auto profiles = sc.optionalMember("tc_profiles")) {

@@ -102,6 +102,26 @@ struct RotationRepairs {
 std::string projectRecordedRotation(Eigen::Matrix3d& R, std::size_t observation,
                                     RotationRepairs& repairs);
 
+/// An optional pose of every observation beside base_T_tool, stored as base_T_tool is (CSV:
+/// twelve columns PREFIX_tx_mm .. PREFIX_r33; JSON: a row-major 4x4 under `key`), on all
+/// observations or on none, its rotations read as recorded ones with their own warning. One
+/// mechanism for every such group (docs/formats.md "Tracker poses", "Reported poses").
+struct PoseGroup {
+  std::optional<Eigen::Isometry3d> Observation::*pose;
+  const char* key;      ///< the JSON key and the name in messages: "tracker_T_marker"
+  const char* prefix;   ///< of the CSV columns: "tracker" (tracker_tx_mm .. tracker_r33)
+  const char* noun;     ///< what one is, in messages: "tracker pose"
+  const char* section;  ///< its section of docs/formats.md: "Tracker poses"
+};
+
+/// The groups, in the order the CSV writer puts their columns (after all others).
+inline constexpr PoseGroup kPoseGroups[] = {
+    {&Observation::tracker_T_marker, "tracker_T_marker", "tracker", "tracker pose",
+     "Tracker poses"},
+    {&Observation::reported_base_T_tool, "reported_base_T_tool", "reported", "reported pose",
+     "Reported poses"},
+};
+
 /// True when `s` is well-formed UTF-8 (no overlong forms, surrogates or values > U+10FFFF).
 bool isValidUtf8(std::string_view s);
 

@@ -1,4 +1,6 @@
 // The one-file JSON data set ("format": "aecal-dataset") and the pieces the CSV sidecar shares.
+#include <iterator>
+
 #include <fmt/format.h>
 
 #include "aecal/core/bounds.hpp"
@@ -38,14 +40,18 @@ AeReading readingFromJson(const detail::JsonCursor& c) {
   return r;
 }
 
-Observation observationFromJson(const detail::JsonCursor& c, std::size_t index,
-                               detail::RotationRepairs& repairs,
-                               detail::RotationRepairs& tracker_repairs) {
+/// The rotations projected so far: base_T_tool's, and each pose group's (detail::kPoseGroups).
+struct Repairs {
+  detail::RotationRepairs base;
+  detail::RotationRepairs groups[std::size(detail::kPoseGroups)];
+};
+
+Observation observationFromJson(const detail::JsonCursor& c, std::size_t index, Repairs& repairs) {
   c.requireObject({"time_s", "base_T_tool", "p_image_xz", "reading", "ae_sensitivity", "tags",
-                   "tc_profile", "tracker_T_marker"});
+                   "tc_profile", "tracker_T_marker", "reported_base_T_tool"});
   Observation ob;
   if (const auto t = c.optionalMember("time_s")) ob.time_s = t->boundedNumber(bounds::timeProblem);
-  ob.base_T_tool = c.member("base_T_tool").rigidTransform(&repairs, index);
+  ob.base_T_tool = c.member("base_T_tool").rigidTransform(&repairs.base, index);
   const Eigen::Vector2d xz = c.member("p_image_xz").lengthsMm<2>();
   ob.p_image = Eigen::Vector3d(xz.x(), 0.0, xz.y());
   if (const auto r = c.optionalMember("reading")) ob.reading = readingFromJson(*r);
@@ -61,8 +67,9 @@ Observation observationFromJson(const detail::JsonCursor& c, std::size_t index,
     }
   }
   if (const auto p = c.optionalMember("tc_profile")) ob.tc_profile = detail::tcProfileFromJson(*p);
-  if (const auto t = c.optionalMember("tracker_T_marker"))
-    ob.tracker_T_marker = t->rigidTransform(&tracker_repairs, index);
+  for (std::size_t g = 0; g < std::size(detail::kPoseGroups); ++g)
+    if (const auto t = c.optionalMember(detail::kPoseGroups[g].key))
+      ob.*detail::kPoseGroups[g].pose = t->rigidTransform(&repairs.groups[g], index);
   return ob;
 }
 
@@ -77,28 +84,33 @@ Dataset datasetFromCursor(const detail::JsonCursor& c) {
   const detail::JsonCursor obs = c.member("observations");
   const std::size_t n = obs.arraySize();
   d.observations.reserve(n);
-  detail::RotationRepairs repairs, tracker_repairs;
-  for (std::size_t i = 0; i < n; ++i) {
-    d.observations.push_back(observationFromJson(obs.element(i), i, repairs, tracker_repairs));
-  }
-  // Tracker poses on all observations or none (docs/formats.md "Tracker poses").
-  for (std::size_t i = 0; i < n; ++i) {
-    if (d.observations[i].tracker_T_marker || !d.observations.front().tracker_T_marker) continue;
-    obs.element(i).fail(
-        "no tracker_T_marker, but observation 0 has one: a data set has a tracker pose on "
-        "every observation or on none (docs/formats.md \"Tracker poses\"); drop the "
-        "observations without one, or every tracker_T_marker");
-  }
-  for (std::size_t i = 1; i < n; ++i) {
-    if (d.observations[i].tracker_T_marker && !d.observations.front().tracker_T_marker) {
-      obs.element(i).member("tracker_T_marker").fail(
-          "observation 0 has no tracker_T_marker but this one has: a data set has a tracker "
-          "pose on every observation or on none (docs/formats.md \"Tracker poses\")");
+  Repairs repairs;
+  for (std::size_t i = 0; i < n; ++i)
+    d.observations.push_back(observationFromJson(obs.element(i), i, repairs));
+  // Each pose group on all observations or none (docs/formats.md "Tracker poses").
+  for (const detail::PoseGroup& g : detail::kPoseGroups) {
+    const bool first = n > 0 && (d.observations.front().*g.pose).has_value();
+    for (std::size_t i = 1; i < n; ++i) {
+      const bool here = (d.observations[i].*g.pose).has_value();
+      if (first && !here)
+        obs.element(i).fail(fmt::format(
+            "no {0}, but observation 0 has one: a data set has a {1} on every observation or on "
+            "none (docs/formats.md \"{2}\"); drop the observations without one, or every {0}",
+            g.key, g.noun, g.section));
+      if (!first && here)
+        obs.element(i).member(g.key).fail(
+            fmt::format("observation 0 has no {0} but this one has: a data set has a {1} on every "
+                        "observation or on none (docs/formats.md \"{2}\")",
+                        g.key, g.noun, g.section));
     }
   }
-  if (std::string w = repairs.warning(c.sourceName()); !w.empty()) d.warnings.push_back(std::move(w));
-  if (std::string w = tracker_repairs.warning(c.sourceName() + " (tracker_T_marker)"); !w.empty())
+  if (std::string w = repairs.base.warning(c.sourceName()); !w.empty())
     d.warnings.push_back(std::move(w));
+  for (std::size_t g = 0; g < std::size(detail::kPoseGroups); ++g)
+    if (std::string w = repairs.groups[g].warning(
+            fmt::format("{} ({})", c.sourceName(), detail::kPoseGroups[g].key));
+        !w.empty())
+      d.warnings.push_back(std::move(w));
   return d;
 }
 
@@ -117,7 +129,8 @@ ojson datasetToOrderedJson(const Dataset& dataset) {
     if (ob.ae_sensitivity) o["ae_sensitivity"] = *ob.ae_sensitivity;
     if (!ob.tags.empty()) o["tags"] = ob.tags;
     if (!ob.tc_profile.empty()) o["tc_profile"] = tcProfileToJson(ob.tc_profile);
-    if (ob.tracker_T_marker) o["tracker_T_marker"] = transformToJson(*ob.tracker_T_marker);
+    for (const PoseGroup& g : kPoseGroups)
+      if (ob.*g.pose) o[g.key] = transformToJson(*(ob.*g.pose));
     obs.push_back(std::move(o));
   }
   ojson j = {{"format", "aecal-dataset"},

@@ -158,24 +158,28 @@ void validateForWrite(const Dataset& dataset) {
         throw InvalidArgument(fmt::format("observation {}: {}", i, p));
       }
     }
-    if (ob.tracker_T_marker) {  // as base_T_tool (docs/formats.md "Tracker poses")
-      const Eigen::Matrix4d T = ob.tracker_T_marker->matrix();
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) requireFinite(T(r, c), i, "tracker_T_marker");
-      if (T.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
+    for (const PoseGroup& g : kPoseGroups) {  // as base_T_tool (docs/formats.md)
+      const std::optional<Eigen::Isometry3d>& pose = ob.*g.pose;
+      if (pose) {
+        const Eigen::Matrix4d T = pose->matrix();
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 4; ++c) requireFinite(T(r, c), i, g.key);
+        if (T.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
+          throw InvalidArgument(
+              fmt::format("observation {}: {}'s last row is not 0 0 0 1", i, g.key));
+        if (const std::string p = rotationProblem(pose->linear()); !p.empty())
+          throw InvalidArgument(fmt::format("observation {}: {}: {}", i, g.key, p));
+        for (int k = 0; k < 3; ++k)
+          if (const std::string p = bounds::lengthProblem(T(k, 3)); !p.empty())
+            requireBound(p, i, fmt::format("{} translation", g.key).c_str());
+      }
+      if (pose.has_value() != (o.front().*g.pose).has_value()) {
         throw InvalidArgument(
-            fmt::format("observation {}: tracker_T_marker's last row is not 0 0 0 1", i));
-      if (const std::string p = rotationProblem(ob.tracker_T_marker->linear()); !p.empty())
-        throw InvalidArgument(fmt::format("observation {}: tracker_T_marker: {}", i, p));
-      for (int k = 0; k < 3; ++k)
-        requireBound(bounds::lengthProblem(T(k, 3)), i, "tracker_T_marker translation");
-    }
-    if (ob.tracker_T_marker.has_value() != o.front().tracker_T_marker.has_value()) {
-      throw InvalidArgument(fmt::format(
-          "observation {} {} but observation 0 {}: a data set has tracker poses on all "
-          "observations or none (docs/formats.md \"Tracker poses\"); it cannot be written",
-          i, ob.tracker_T_marker ? "has a tracker pose" : "has no tracker pose",
-          ob.tracker_T_marker ? "has none" : "has one"));
+            fmt::format("observation {} {} {} but observation 0 {}: a data set has {}s on all "
+                        "observations or none (docs/formats.md \"{}\"); it cannot be written",
+                        i, pose ? "has a" : "has no", g.noun, pose ? "has none" : "has one", g.noun,
+                        g.section));
+      }
     }
     for (const TcSample& s : ob.tc_profile) {
       requireFinite(s.y_mm, i, "tc_profile.y_mm");

@@ -324,6 +324,37 @@ std::string truthSection(const Context& c) {
   return out + std::string(kClose);
 }
 
+namespace {
+
+/// How far the collection moved the recorded poses from the robot's own reports (onto the
+/// fitted TC peak, docs/collect.md "Search while moving"), when the data set keeps them
+/// (docs/formats.md "Reported poses"); empty otherwise, and for a marker-frame result, whose B
+/// is the tracker's pose. The move is along image y, so its length is the translation's.
+std::string reportedShift(const Context& c) {
+  if (c.result.pose != PoseSource::Robot) return {};
+  std::size_t with = 0, moved = 0, at = 0;
+  double largest = 0;
+  for (std::size_t i = 0; i < c.data->observations.size(); ++i) {
+    const Observation& o = c.data->observations[i];
+    if (!o.reported_base_T_tool) continue;
+    ++with;
+    const double d = (o.base_T_tool.translation() - o.reported_base_T_tool->translation()).norm();
+    if (d > 0) ++moved;
+    if (d > largest) {
+      largest = d;
+      at = i;
+    }
+  }
+  if (with == 0) return {};
+  if (moved == 0) return fmt::format("the same on all {} observations", with);
+  return fmt::format(
+      "moved along image y onto the fitted TC peak on {} of {} observations, by at most {} mm "
+      "({})",
+      moved, with, num(largest, 3), esc(c.label(at)));
+}
+
+}  // namespace
+
 std::string inputsSection(const Context& c) {
   KvTable rows;
   rows.row("result file", c.options.result_name.empty()
@@ -341,6 +372,8 @@ std::string inputsSection(const Context& c) {
                                   num(d.probe.depth_mm, 1), num(d.probe.sampling_rate_hz / 1e6, 2),
                                   num(d.probe.sos_m_per_s, 1)));
     if (!d.provenance.empty()) rows.row("data provenance", esc(d.provenance));
+    if (const std::string shift = reportedShift(c); !shift.empty())
+      rows.row("recorded pose vs the robot's report", shift);
   }
   if (!c.options.provenance.empty()) {
     rows.row("result provenance", esc(c.options.provenance));

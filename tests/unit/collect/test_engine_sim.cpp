@@ -351,3 +351,61 @@ TEST_CASE("a protective stop during a sweep pauses the run, and the resumed run 
   CHECK((last.base_T_tool.translation() - world.robot().truePose().translation()).norm() > 0.5);
   fs::remove(path);
 }
+
+TEST_CASE("every observation keeps the robot's report: the recorded pose is it moved along image y",
+          "[collect][engine][sim]") {
+  // docs/collect.md "Search while moving": base_T_tool = reported X T(0, d, 0) X^-1 with the
+  // planning X and |d| <= 0.3 mm (onPeak). The online estimate is off so the planning X is the
+  // taught one for the whole run (Collector::planningToolTImage()). Both ways of searching:
+  // the sweep (the frame's pose) and stop and go (the averaged pose where the probe stopped).
+  for (const bool sweep : {true, false}) {
+    INFO((sweep ? "sweep" : "stop and go"));
+    sim::World world(seededSimConfig(11));
+    const fs::path path = scratch(sweep ? "reported_sweep.jsonl" : "reported_stop.jsonl");
+    CollectOptions opt = optionsFor(world, "fast");
+    opt.online_estimate = false;
+    opt.search.fast_sweep = sweep;
+    Protocol protocol = quickProtocol();
+    protocol.targets.resize(6);
+    std::vector<Observation> obs;
+    {
+      JournalWriter journal =
+          JournalWriter::create(path, protocol, world.teach(), opt.probe, "fast", {});
+      Collector c(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt, journal);
+      REQUIRE(c.run().status == Status::Completed);
+      const Eigen::Isometry3d X = c.planningToolTImage();
+      obs = c.observations();
+      REQUIRE(obs.size() == 6);
+      std::size_t moved = 0;
+      for (const Observation& ob : obs) {
+        REQUIRE(ob.reported_base_T_tool.has_value());
+        // The move in the image frame: X^-1 reported^-1 base_T_tool X = T(0, d, 0). Entries
+        // of the poses are at most ~1000 mm; the four products round each entry by a few ulp
+        // of that (~1e-13 mm), so 1e-9 mm (and 1e-9 on the rotation) says "exactly, up to
+        // double rounding" with a wide margin.
+        const Eigen::Isometry3d M =
+            X.inverse() * ob.reported_base_T_tool->inverse() * ob.base_T_tool * X;
+        const double d = M.translation().y();
+        CHECK((M.linear() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-9);
+        CHECK(std::abs(M.translation().x()) < 1e-9);
+        CHECK(std::abs(M.translation().z()) < 1e-9);
+        CHECK(std::abs(d) <= 0.3 + 1e-9);
+        if (std::abs(d) > 1e-6) ++moved;
+      }
+      // The fitted peak lies between the search's samples, so most records move: if none did,
+      // the comparison above would not tell the two poses apart.
+      CHECK(moved >= 1);
+    }
+    // The journal keeps the report bit for bit (the data set's field after a resume).
+    const JournalContents jc = readJournal(path);
+    REQUIRE(jc.origin);
+    CHECK(jc.origin->observation.reported_base_T_tool.has_value());
+    REQUIRE(jc.observations.size() == obs.size());
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      REQUIRE(jc.observations[k].observation.reported_base_T_tool.has_value());
+      CHECK(jc.observations[k].observation.reported_base_T_tool->matrix() ==
+            obs[k].reported_base_T_tool->matrix());
+    }
+    fs::remove(path);
+  }
+}

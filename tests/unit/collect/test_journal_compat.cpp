@@ -55,6 +55,9 @@ TEST_CASE("a journal written by an earlier aecal reads back and rewrites to the 
   CHECK(c.ended);
   CHECK(c.probe.sos_m_per_s == Approx(1482.38).margin(0.01));
   CHECK(c.warning.empty());
+  // Written before the robot's report was kept (docs/collect.md "Search while moving").
+  for (const JournalObservation& o : c.observations)
+    CHECK_FALSE(o.observation.reported_base_T_tool);
 
   // Rewrite every line from what was read (estimates from their raw lines) with today's writer.
   const fs::path out = aecal::test::scratchFile("collect", "journal_rewrite.jsonl");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 
 #include <unistd.h>
@@ -112,6 +113,73 @@ TEST_CASE("journal round trip keeps every number bit for bit", "[collect][journa
   // A new run never overwrites a journal.
   CHECK_THROWS_AS(JournalWriter::create(path, protocol, sampleTeach(), ProbeGeometry{}, "fast", {}),
                   IoError);
+  fs::remove(path);
+}
+
+TEST_CASE("the robot's reported pose round-trips through the journal, old lines read without it",
+          "[collect][journal]") {
+  const fs::path path = scratch("reported.jsonl");
+  std::mt19937_64 rng(9);
+  const auto withReport = [](JournalObservation o) {
+    // The report: the recorded pose 0.17 mm back along the tool's y (any rigid pose will do).
+    Eigen::Isometry3d r = o.observation.base_T_tool;
+    r.translation() -= 0.17 * r.linear().col(1);
+    o.observation.reported_base_T_tool = r;
+    return o;
+  };
+  std::vector<JournalObservation> written;
+  {
+    JournalWriter w =
+        JournalWriter::create(path, quickProtocol(), sampleTeach(), ProbeGeometry{}, "fast", {});
+    w.writeOrigin(withReport(sampleObservation(-1, rng)));
+    written.push_back(sampleObservation(0, rng));  // as aecal 0.1 wrote it: no report
+    for (int k : {1, 2}) written.push_back(withReport(sampleObservation(k, rng)));
+    for (const JournalObservation& o : written) w.writeObservation(o);
+  }
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  CHECK(text.find("\"reported_base_T_tool\"") != std::string::npos);
+  const JournalContents c = readJournal(path);
+  REQUIRE(c.origin);
+  CHECK(c.origin->observation.reported_base_T_tool.has_value());
+  REQUIRE(c.observations.size() == 3);
+  CHECK_FALSE(c.observations[0].observation.reported_base_T_tool);
+  for (std::size_t i = 1; i < 3; ++i) {
+    REQUIRE(c.observations[i].observation.reported_base_T_tool);
+    CHECK(c.observations[i].observation.reported_base_T_tool->matrix() ==
+          written[i].observation.reported_base_T_tool->matrix());
+  }
+  // A data set has the reports on all observations or none (docs/formats.md "Reported
+  // poses"): a journal of 0.1 resumed by this aecal gives one without them; the journal keeps
+  // them.
+  for (const Observation& o : datasetFromJournal(c, "reported.jsonl").observations)
+    CHECK_FALSE(o.reported_base_T_tool);
+  JournalContents later = c;
+  later.observations.erase(later.observations.begin());
+  for (const Observation& o : datasetFromJournal(later, "reported.jsonl").observations)
+    CHECK(o.reported_base_T_tool.has_value());
+  // A damaged report is refused at its line, naming the field.
+  {
+    std::ofstream out(path, std::ios::app);
+    JournalObservation bad = withReport(sampleObservation(3, rng));
+    bad.observation.reported_base_T_tool->linear() *= 1.0 + 1e-4;  // not a rotation
+    // The last line (observation 2), as target 3 with the damaged report.
+    nlohmann::json j = nlohmann::json::parse(text.substr(text.rfind('\n', text.size() - 2) + 1));
+    j["target"] = 3;
+    j["reported_base_T_tool"] = poseToJson(*bad.observation.reported_base_T_tool);
+    out << j.dump() << "\n";
+  }
+  try {
+    readJournal(path);
+    FAIL("expected a ParseError");
+  } catch (const ParseError& e) {
+    CHECK(e.line() == 6);
+    CHECK_THAT(e.what(),
+               Catch::Contains("reported_base_T_tool") && Catch::Contains("not a rotation matrix"));
+  }
   fs::remove(path);
 }
 

@@ -154,6 +154,9 @@ TEST_CASE("ManualSession records, undoes and finishes, journaling each step") {
     CHECK(std::abs(ob.p_image.z() - spots[k].z()) <= z_bound);
     REQUIRE(ob.reading.has_value());
     CHECK(ob.reading->tc > 0);
+    // The recorded pose is the robot's report itself (the mean while still), moved nowhere:
+    // nothing to keep beside it (docs/collect.md "Manual mode").
+    CHECK_FALSE(ob.reported_base_T_tool);
   }
   CHECK(s.handleKey('u').kind == ManualEvent::Kind::Undone);
   CHECK(s.recorded() == 2);

@@ -52,6 +52,10 @@ void requireSameObservations(const Dataset& a, const Dataset& b) {
     CHECK(x.tags == y.tags);
     CHECK(x.tc_profile.size() == y.tc_profile.size());
     CHECK(x.reading.has_value() == y.reading.has_value());
+    // The robot's report before the move onto the peak (docs/collect.md "Search while moving").
+    REQUIRE(x.reported_base_T_tool.has_value() == y.reported_base_T_tool.has_value());
+    if (x.reported_base_T_tool)
+      CHECK(x.reported_base_T_tool->matrix() == y.reported_base_T_tool->matrix());
   }
 }
 
@@ -138,12 +142,14 @@ TEST_CASE("Session resume: a paused run continues to the journal's result, skips
   world.addFault(sim::Fault::byCount(sim::FaultKind::ProtectiveStop, 16, 1));
   CollectOptions opt = aecal::test::optionsFor(world);
   std::size_t before = 0;
+  Dataset first;  // what the run held in memory when it paused
   {
     Session s = Session::start(path, {world.robot(), world.ae(), world.clock()}, quickProtocol(),
                                world.teach(), opt, {});
     const SessionResult r = s.run();
     REQUIRE(r.report.status == Status::ProtectiveStop);
     CHECK_FALSE(r.result.has_value());  // a paused run is not solved
+    first = r.dataset;
     before = r.dataset.observations.size();
     REQUIRE(before > 0);
     REQUIRE(before < 14);
@@ -178,9 +184,17 @@ TEST_CASE("Session resume: a paused run continues to the journal's result, skips
   }
   const FromJournal j = fromJournal(path, {});
   requireSameObservations(r.dataset, j.dataset);
-  for (std::size_t i = 0; i < before; ++i)
+  for (std::size_t i = 0; i < before; ++i) {
     CHECK(r.dataset.observations[i].base_T_tool.matrix() ==
           jc.observations[i].observation.base_T_tool.matrix());
+    // The robot's reports recorded before the pause come back from the journal bit for bit:
+    // the resumed data set has them as the interrupted run had them.
+    REQUIRE(first.observations[i].reported_base_T_tool.has_value());
+    REQUIRE(r.dataset.observations[i].reported_base_T_tool.has_value());
+    CHECK(r.dataset.observations[i].reported_base_T_tool->matrix() ==
+          first.observations[i].reported_base_T_tool->matrix());
+  }
+  for (const Observation& o : r.dataset.observations) CHECK(o.reported_base_T_tool.has_value());
   CHECK(r.result->tool_T_image.matrix() == j.result.tool_T_image.matrix());
   CHECK(r.stats.moves == j.stats.moves);
   fs::remove(path);

@@ -164,6 +164,10 @@ TEST_CASE("a simulated collection records the marker pose with every observation
   int draws = 0;
   for (const Observation& ob : run.observations) {
     REQUIRE(ob.tracker_T_marker.has_value());
+    // Recorded at rest where the arm stands: the robot's report is the recorded pose itself
+    // (docs/collect.md "Search while moving").
+    REQUIRE(ob.reported_base_T_tool.has_value());
+    CHECK(ob.reported_base_T_tool->matrix() == ob.base_T_tool.matrix());
     const Eigen::Isometry3d want =
         world.trueBaseTTracker().inverse() * ob.base_T_tool * world.trueToolTMarker();
     const Eigen::Vector3d dt = ob.tracker_T_marker->translation() - want.translation();

@@ -533,3 +533,28 @@ TEST_CASE("report: a marker-frame result names its frames and needs the tracker'
   CHECK(marker.find("P = AE in the tracker") != std::string::npos);
   CHECK(marker.find("P = AE in the robot base") == std::string::npos);
 }
+
+TEST_CASE("report: the inputs say how far the recorded poses are from the robot's reports") {
+  Fixture f = makeFixture();
+  const char* kKey = "recorded pose vs the robot's report";
+  // Without reported poses (a data set from elsewhere, a manual collection): no row.
+  const std::string plain = renderReportHtml(f.result, &f.data, f.options);
+  const std::string_view in = sectionOf(plain, "inputs");
+  CHECK(in.find("robot") == std::string_view::npos);
+  // Reports 0.1 mm from the recorded pose, 0.25 mm on observation 5, none on observation 0
+  // (a search without a peak fit records the report itself).
+  for (std::size_t i = 0; i < f.data.observations.size(); ++i) {
+    aecal::Observation& o = f.data.observations[i];
+    Eigen::Isometry3d r = o.base_T_tool;
+    r.translation() -= Eigen::Vector3d(i == 5 ? 0.25 : i == 0 ? 0.0 : 0.1, 0, 0);
+    o.reported_base_T_tool = r;
+  }
+  const std::string html = renderReportHtml(f.result, &f.data, f.options);
+  INFO(std::string(sectionOf(html, "inputs")));
+  CHECK(sectionOf(html, "inputs")
+            .find(std::string("<th>") + kKey +
+                  "</th><td>moved along image "
+                  "y onto the fitted TC peak on 7 of 8 observations, by at "
+                  "most 0.250 mm (observation 5)</td>") != std::string_view::npos);
+  CHECK(checkWellFormed(html).ok);
+}

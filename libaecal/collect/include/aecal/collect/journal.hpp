@@ -137,8 +137,15 @@ JournalContents readJournal(const std::filesystem::path& path);
 JournalContents parseJournal(std::string_view text, const std::string& name);
 
 /// The data set of a journal: its observations in journal order, its probe, provenance
-/// "aecal collect journal <file>". The origin alignment is not part of it.
+/// "aecal collect journal <file>". The origin alignment is not part of it. The robot's reported
+/// poses as keepReportedPosesIfAll() leaves them.
 Dataset datasetFromJournal(const JournalContents& contents, const std::string& journal_name);
+
+/// Clears Observation::reported_base_T_tool on every observation unless all have it: a data set
+/// has it on all observations or none (docs/formats.md "Reported poses"), and a journal begun by
+/// aecal 0.1 (which did not keep the robot's report) and resumed by a later aecal has it on the
+/// later observations only. The journal itself keeps every report it holds.
+void keepReportedPosesIfAll(std::vector<Observation>& observations);
 
 /// JSON of a pose: 16 numbers, row-major [mm].
 nlohmann::json poseToJson(const Eigen::Isometry3d& T);
