@@ -170,6 +170,9 @@ TEST_CASE("A check paused half way resumes from its journal to a verdict on ever
   REQUIRE(r.outcome);
   CHECK(r.observations.size() == 1 + plan.poses);  // the origin and every target, none twice
   CHECK(r.outcome->verdict == CheckVerdict::Drifted);
+  // The check's data set keeps the robot's reports as a collection's does, the origin's and
+  // those recorded before the pause included (docs/formats.md "Reported poses").
+  for (const Observation& o : r.observations) CHECK(o.reported_base_T_tool.has_value());
 }
 
 TEST_CASE("A moved AE is called drifted but not taken for a remount, and nothing is updated",
