@@ -74,8 +74,24 @@ class MeteredRobot final : public ForwardingRobot {
     const double t0 = m_.world.nowS();
     const bool ok = robot_.startMove(T, l);
     (m_.approaching ? m_.approach_move_s : m_.search_move_s) += m_.world.nowS() - t0;
-    ++m_.sweeps;
+    // An approach's move blended into the sweep (started, then waited for) is an approach move.
+    ++(m_.approaching ? m_.approach_moves : m_.sweeps);
     return ok;
+  }
+
+ private:
+  Meter& m_;
+};
+
+/// The engine waits on the clock for a blended approach's move to end: that is approach time.
+class MeteredClock final : public Clock {
+ public:
+  explicit MeteredClock(Meter& m) : m_(m) {}
+  double nowS() const override { return m_.world.clock().nowS(); }
+  void sleepForS(double duration_s) override {
+    const double t0 = m_.world.nowS();
+    m_.world.clock().sleepForS(duration_s);
+    (m_.approaching ? m_.approach_move_s : m_.search_move_s) += m_.world.nowS() - t0;
   }
 
  private:
@@ -110,6 +126,8 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   if (std::getenv("AECAL_BENCH_NO_SWEEP")) opt.search.fast_sweep = false;
   if (const char* sd = std::getenv("AECAL_BENCH_SWEEP_SD"))
     opt.search.fast_sweep_sd_mm = std::atof(sd);
+  if (std::getenv("AECAL_BENCH_GREEDY_ORDER")) opt.shortest_tour = false;
+  if (std::getenv("AECAL_BENCH_NO_BLEND")) opt.blend_approach = false;
   opt.probe = world.localisingProbe();  // as `aecal collect` does: SOS from the water
   const fs::path journal_path =
       dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
@@ -120,7 +138,8 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   Meter meter{world};
   MeteredRobot robot(meter);
   MeteredAe ae(meter);
-  collect::Collector collector(robot, ae, world.clock(), protocol, world.teach(), opt, journal);
+  MeteredClock clock(meter);
+  collect::Collector collector(robot, ae, clock, protocol, world.teach(), opt, journal);
   const double t0 = world.nowS();
   const collect::CollectReport rep = collector.run(nullptr, [&](const collect::Progress& p) {
     meter.approaching = p.phase == collect::Phase::Moving;

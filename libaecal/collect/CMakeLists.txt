@@ -5,7 +5,7 @@ aecal_module(NAME collect
     src/engine_devices.cpp src/engine_approach.cpp src/engine_axis.cpp src/engine_gap.cpp
     src/engine_progress.cpp src/estimates.cpp src/options.cpp src/manual.cpp src/session.cpp
     src/adaptive.cpp src/check.cpp src/sensitivity.cpp src/engine_sensitivity.cpp
-    src/tracker.cpp
+    src/tracker.cpp src/tour.cpp
   PUBLIC_DEPS aecal::core nlohmann_json::nlohmann_json
   PRIVATE_DEPS aecal::io fmt::fmt)  # the journal's encodings are io's codecs (aecal/io/codecs.hpp)
 # The online estimate uses the refinement (covariance, predicted corner sigma) when aecal::solve

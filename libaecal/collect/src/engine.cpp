@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
+#include "aecal/collect/tour.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
 #include "aecal/core/motion.hpp"
@@ -55,10 +57,15 @@ struct Collector::Impl {
   CollectOptions opt;
   JournalWriter& journal;
   PlanningFrame frame;
+  /// The frame when the origin was aligned (the taught X, P from the origin search): the visit
+  /// order's, fixed for the run and the same on resume (from the journal's teach and origin).
+  PlanningFrame tour_frame;
   bool have_origin = false;
   EngineDevices dev;
   SensitivityControl sens;
   ApproachPlanner approach_planner;
+  /// The shortest tour's planner, made when first needed (CollectOptions::shortest_tour).
+  std::optional<VisitPlanner> visit_planner;
   GapModel gaps;
   ProgressReporter reporter;
   TaughtFrame teach_estimate;
@@ -134,12 +141,25 @@ struct Collector::Impl {
   }
 
   // ---- motion ----------------------------------------------------------------------------
-  /// Safe approach: the moves of ApproachPlanner::moves(), each checked and sent.
-  void approach(const Eigen::Isometry3d& goal) {
+  /// Does the approach blend into the search after it (CollectOptions::blend_approach)? When
+  /// the search starts with a sweep, which reads while the arm moves and so needs no settle.
+  bool blendApproach(const SearchOptions& search_options) const {
+    return opt.blend_approach && dev.robot().supportsStartMove() &&
+           search->sweepsFirst(search_options, dev.robot().supportsStartMove());
+  }
+
+  /// Safe approach: the moves of ApproachPlanner::moves(), each checked and sent; `blend`: each
+  /// started and waited for until the arm is there, without the settle (the same poses).
+  void approach(const Eigen::Isometry3d& goal, bool blend) {
     const std::vector<Eigen::Isometry3d> moves = approach_planner.moves(dev.pose(), goal);
     if (moves.empty()) return;
     report(Phase::Moving);
-    for (const Eigen::Isometry3d& m : moves) dev.move(m);
+    for (const Eigen::Isometry3d& m : moves) {
+      if (blend)
+        dev.moveArriving(m, clock);
+      else
+        dev.move(m);
+    }
   }
 
   /// Search from where the probe is. On success the probe is on the mid-plane (stop and go), or
@@ -291,6 +311,8 @@ struct Collector::Impl {
     frame.P_base = frame.base_T_tool_origin * (frame.tool_T_image * origin.observation.p_image);
     have_origin = true;
     origin_obs = origin;
+    tour_frame = frame;
+    visit_planner.reset();
   }
 
   /// What the recorded searches say about the AE sensitivity (sensitivity.hpp).
@@ -301,7 +323,8 @@ struct Collector::Impl {
   void alignOrigin() {
     const double t0 = clock.nowS();
     reporter.setTarget(0, "origin");
-    approach(teach.base_T_tool_O);
+    const bool blend = blendApproach(opt.search);
+    approach(teach.base_T_tool_O, blend);
     const double t1 = clock.nowS();
     // The user taught O with the AE ahead along +y at an unknown distance: no gap, and the
     // expected depth is unknown (20 mm is the middle of the image).
@@ -318,7 +341,7 @@ struct Collector::Impl {
         if (last.status != Status::NotFound || retry == kSensitivityRetries ||
             !sens.adjustAfterFailure(failed_brightest_tc))
           throw last;
-        approach(teach.base_T_tool_O);
+        approach(teach.base_T_tool_O, blend);
         t_search = clock.nowS();
         try {
           sr = searchHere(teach.base_T_tool_O, 0.0, 20.0, "origin search at O", opt.search);
@@ -334,16 +357,44 @@ struct Collector::Impl {
     setOriginFrame(jo);
   }
 
-  /// The order run() visits the targets in: the protocol's own (the first fixed_targets) in
-  /// protocol order, or with reorder_targets greedily by the smallest rotation from the last
-  /// visited orientation (starting at the origin's; ties in protocol order); then the chosen
-  /// ones in the order they were chosen. Depends on the protocol only, so a resumed run
-  /// computes the same order.
-  std::vector<std::size_t> visitOrder() const {
-    std::vector<std::size_t> order =
-        protocolVisitOrder(protocol, fixed_targets, opt.reorder_targets);
-    for (std::size_t k = order.size(); k < protocol.targets.size(); ++k) order.push_back(k);
-    return order;
+  /// Recorded or given up on?
+  bool targetDone(std::size_t k) const {
+    if (std::find(skipped.begin(), skipped.end(), static_cast<int>(k)) != skipped.end())
+      return true;
+    for (const auto& r : recorded)
+      if (r.target == static_cast<int>(k)) return true;
+    return false;
+  }
+
+  /// The target run() collects next, none when all are done (docs/collect.md "Visit order"):
+  /// of the protocol's own (the first fixed_targets) those not recorded nor skipped, in protocol
+  /// order, or with reorder_targets the first of the shortest tour over them in planned time
+  /// from the last one recorded (the origin before any), or with shortest_tour off the first in
+  /// the nearest-orientation order from the origin; then the chosen ones in the order they were
+  /// chosen. A function of the journal's state only (protocol, teach, origin, what is recorded
+  /// and skipped), so a resumed run goes on as the uninterrupted one would have.
+  std::optional<std::size_t> nextTarget() {
+    std::vector<std::size_t> left;
+    for (std::size_t k = 0; k < fixed_targets; ++k)
+      if (!targetDone(k)) left.push_back(k);
+    if (left.empty()) {
+      for (std::size_t k = fixed_targets; k < protocol.targets.size(); ++k)
+        if (!targetDone(k)) return k;
+      return std::nullopt;
+    }
+    if (!opt.reorder_targets) return left.front();
+    if (!opt.shortest_tour) {
+      for (const std::size_t k : protocolVisitOrder(protocol, fixed_targets, true))
+        if (!targetDone(k)) return k;
+    }
+    if (!visit_planner)
+      visit_planner.emplace(tour_frame, protocol, fixed_targets, opt, teach.base_up,
+                            blendApproach(opt.search));
+    std::size_t from = visit_planner->originNode();
+    if (!recorded.empty() && recorded.back().target >= 0 &&
+        static_cast<std::size_t>(recorded.back().target) < fixed_targets)
+      from = static_cast<std::size_t>(recorded.back().target);
+    return visit_planner->tour(from, left).front();
   }
 
   void collectTarget(std::size_t k) {
@@ -360,7 +411,8 @@ struct Collector::Impl {
     const std::string where =
         fmt::format("target {} of {} ({})", k + 1, protocol.targets.size(), target.label);
     sens.beforeSearch(targetTiltDeg(target), sensitivitySamples());
-    approach(searchStartPose(goal, frame.tool_T_image, gap));
+    const bool blend = blendApproach(search_options);
+    approach(searchStartPose(goal, frame.tool_T_image, gap), blend);
     double t1 = clock.nowS();
     SearchResult sr;
     try {
@@ -379,7 +431,7 @@ struct Collector::Impl {
         if (!gap_retry && !adjusted) throw last;
         gap = opt.adjust_gap_mm;
         search_options.expected_peak_mm = gap;
-        approach(searchStartPose(goal, frame.tool_T_image, gap));
+        approach(searchStartPose(goal, frame.tool_T_image, gap), blend);
         t1 = clock.nowS();
         try {
           sr = searchHere(searchStartPose(goal, frame.tool_T_image, gap), gap, depth, where,
@@ -455,13 +507,7 @@ CollectReport Collector::run(const std::atomic<bool>* stop_flag, const ProgressF
   try {
     s.sens.begin();
     if (!s.have_origin) s.alignOrigin();
-    for (const std::size_t k : s.visitOrder()) {
-      bool done =
-          std::find(s.skipped.begin(), s.skipped.end(), static_cast<int>(k)) != s.skipped.end();
-      for (const auto& r : s.recorded)
-        if (r.target == static_cast<int>(k)) done = true;
-      if (!done) s.collectTarget(k);
-    }
+    while (const std::optional<std::size_t> k = s.nextTarget()) s.collectTarget(*k);
     while (s.chooseNextTarget()) s.collectTarget(s.protocol.targets.size() - 1);
     s.journal.writeEnd(s.clock.nowS());
     rep.status = Status::Completed;

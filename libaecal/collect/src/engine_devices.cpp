@@ -3,6 +3,7 @@
 #include "engine_devices.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <Eigen/SVD>
@@ -11,6 +12,7 @@
 
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
+#include "aecal/core/motion.hpp"
 
 namespace aecal::collect::detail {
 
@@ -86,6 +88,36 @@ void EngineDevices::startMove(const Eigen::Isometry3d& base_T_tool, const MoveLi
     robot_.stop();
     robotFault(e, true);
   }
+}
+
+void EngineDevices::moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& clock) {
+  const Eigen::Isometry3d from = pose();
+  startMove(base_T_tool, opt_.move);
+  const double t0 = clock.nowS();
+  const double timeout_s = std::chrono::duration<double>(opt_.move_timeout).count();
+  // The motion takes at least the translation's trapezoid and the rotation at full angular
+  // speed (below its trapezoid, whose acceleration the limits do not give).
+  const double angle = Eigen::AngleAxisd(from.linear().transpose() * base_T_tool.linear()).angle();
+  const double least =
+      std::max(trapezoidDurationS((base_T_tool.translation() - from.translation()).norm(),
+                                  opt_.move.speed_mm_per_s, opt_.move.accel_mm_per_s2),
+               angle / opt_.move.angular_speed_rad_per_s);
+  clock.sleepForS(std::min(least, timeout_s));
+  while (moveInProgress()) {
+    checkStop();
+    if (clock.nowS() - t0 > timeout_s) {
+      robot_.stop();
+      throw Pause{
+          Status::RobotTimeout,
+          fmt::format("{}: the move to ({:.1f}, {:.1f}, {:.1f}) mm did not end within "
+                      "{:.1f} s",
+                      robot_.name(), base_T_tool.translation().x(), base_T_tool.translation().y(),
+                      base_T_tool.translation().z(), timeout_s),
+          "check the controller (speed slider, program state), then resume"};
+    }
+    clock.sleepForS(kPollS);
+  }
+  ensureReady();  // a protective stop or a lost connection ended the move
 }
 
 bool EngineDevices::moveInProgress() {

@@ -42,6 +42,12 @@ class EngineDevices {
   void move(const Eigen::Isometry3d& base_T_tool);
   /// A move the caller reads the AE during (Robot::startMove).
   void startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits);
+  /// A move without the settle (the blended approach, docs/collect.md): startMove with the
+  /// options' limits, then `clock` waits until the move has ended (the motion's least duration,
+  /// then polls every 2 ms, a 500 Hz controller cycle); Pause{RobotTimeout} (the arm stopped)
+  /// after options.move_timeout, and like move() for a fault or the stop flag. The robot must
+  /// support startMove.
+  void moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& clock);
   bool moveInProgress();
   void stop() noexcept { robot_.stop(); }
   Eigen::Isometry3d pose();
@@ -54,6 +60,7 @@ class EngineDevices {
 
  private:
   [[noreturn]] void robotFault(const std::exception& e, bool during_move);
+  static constexpr double kPollS = 0.002;  ///< moveArriving's poll period [s]
 
   GuardedRobot robot_;
   AeSensor& ae_;

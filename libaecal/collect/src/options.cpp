@@ -58,12 +58,14 @@ void CollectOptions::applyStrategyPreset() {
     straight_when_clear = false;
     min_raise_mm = 0.0;
     reorder_targets = false;
+    blend_approach = false;
     search.paper_reads_per_sample = 1;
   } else if (strategy == "fast") {
     adaptive_gap = true;
     raise_only_when_rotating = true;
     straight_when_clear = true;
     reorder_targets = true;
+    blend_approach = true;
   } else {
     throw InvalidArgument(
         fmt::format("unknown collection strategy '{}': use 'paper' or 'fast'", strategy));

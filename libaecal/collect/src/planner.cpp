@@ -31,33 +31,40 @@ Eigen::Matrix3d rotationOf(const ProtocolTarget& t) {
 }
 }  // namespace
 
-std::vector<std::size_t> protocolVisitOrder(const Protocol& protocol, std::size_t fixed_targets,
-                                            bool reorder) {
+std::vector<std::size_t> nearestOrientationOrder(const Protocol& protocol,
+                                                 const std::vector<std::size_t>& targets,
+                                                 std::optional<std::size_t> from) {
   std::vector<std::size_t> order;
-  const std::size_t n = std::min(fixed_targets, protocol.targets.size());
-  if (!reorder) {
-    for (std::size_t k = 0; k < n; ++k) order.push_back(k);
-    return order;
-  }
-  std::vector<bool> used(n, false);
-  Eigen::Matrix3d R_last = Eigen::Matrix3d::Identity();
-  for (std::size_t step = 0; step < n; ++step) {
-    std::size_t best = n;
+  std::vector<bool> used(targets.size(), false);
+  Eigen::Matrix3d R_last =
+      from ? rotationOf(protocol.targets.at(*from)) : Eigen::Matrix3d::Identity();
+  for (std::size_t step = 0; step < targets.size(); ++step) {
+    std::size_t best = targets.size();
     double best_angle = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (used[k]) continue;
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      if (used[i]) continue;
       const double a =
-          Eigen::AngleAxisd(R_last.transpose() * rotationOf(protocol.targets[k])).angle();
-      if (best == n || a < best_angle - 1e-9) {
-        best = k;
+          Eigen::AngleAxisd(R_last.transpose() * rotationOf(protocol.targets.at(targets[i])))
+              .angle();
+      if (best == targets.size() || a < best_angle - 1e-9) {
+        best = i;
         best_angle = a;
       }
     }
     used[best] = true;
-    order.push_back(best);
-    R_last = rotationOf(protocol.targets[best]);
+    order.push_back(targets[best]);
+    R_last = rotationOf(protocol.targets[targets[best]]);
   }
   return order;
+}
+
+std::vector<std::size_t> protocolVisitOrder(const Protocol& protocol, std::size_t fixed_targets,
+                                            bool reorder) {
+  std::vector<std::size_t> order;
+  const std::size_t n = std::min(fixed_targets, protocol.targets.size());
+  for (std::size_t k = 0; k < n; ++k) order.push_back(k);
+  if (!reorder) return order;
+  return nearestOrientationOrder(protocol, order);
 }
 
 std::vector<UnreachableTarget> unreachableTargets(const Protocol& protocol, double max_move_rad,

@@ -255,7 +255,7 @@ SearchOutcome PaperSearch::search(SearchAxis& axis, const SearchOptions& opt) {
 
 SearchOutcome FastSearch::search(SearchAxis& axis, const SearchOptions& opt) {
   validate(opt);
-  if (opt.fast_sweep && axis.canSweep()) return sweepSearch(axis, opt);
+  if (sweepsFirst(opt, axis.canSweep())) return sweepSearch(axis, opt);
   SearchOutcome out;
   Sampler sampler(axis, out, opt.fast_dark_reads);
   const int reads = opt.fast_reads_per_sample;

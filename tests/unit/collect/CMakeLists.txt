@@ -5,7 +5,7 @@ set(collect_test_sources test_search.cpp test_journal_safety.cpp test_journal_fu
 set(collect_test_libs aecal::collect aecal::io)
 if(TARGET aecal::sim)
   list(APPEND collect_test_sources test_engine_sim.cpp test_session.cpp test_target_source.cpp
-    test_sensitivity.cpp
+    test_sensitivity.cpp test_tour.cpp
     test_tracker_collect.cpp)
   list(APPEND collect_test_libs aecal::sim)
 endif()

@@ -119,10 +119,29 @@ struct CollectOptions {
   /// raise is a shorter descent (20 mm cost 0.5 s of motion at 50 mm/s). 0 (paper): always
   /// clearance_mm. [mm]
   double min_raise_mm = 5.0;
-  /// fast: visit the protocol's targets in an order that shortens the rotations between them
-  /// (greedy nearest orientation from the origin, ties kept in protocol order). The journal
-  /// keeps the protocol's indices, so a resumed run is unaffected. Off for "paper".
+  /// fast: visit the protocol's targets in an order that shortens the approaches between them
+  /// (docs/collect.md "Visit order"); off: protocol order. The journal keeps the protocol's
+  /// indices. Off for "paper".
   bool reorder_targets = true;
+  /// With reorder_targets: the next target is the first of the shortest tour in planned time
+  /// over the targets left, from the last one recorded (VisitPlanner, collect/tour.hpp;
+  /// re-planned before every target, so a resumed run, a skip or a pause plans from the
+  /// journal's state). false: the nearest orientation next, greedy from the origin's (ties in
+  /// protocol order), the order before issue 18.
+  bool shortest_tour = true;
+  /// The planned time of a move, for the visit order only (collect/tour.hpp): the rotation's
+  /// acceleration (MoveLimits has none) [rad/s^2], and what every move costs besides its
+  /// motion: the controller's program start and the settle before a reading at rest [s]. The
+  /// simulator's figures (docs/simulator.md "Timing": 300 deg/s^2, 0.1 s, 0.3 s).
+  double plan_angular_accel_rad_per_s2 = 5.235987755982989;
+  double plan_program_start_s = 0.1;
+  double plan_settle_s = 0.3;
+  /// fast: when the search after an approach reads while the arm moves (a sweep: a robot with
+  /// Robot::startMove and fast_sweep), each move of the approach is started and the engine
+  /// waits until the arm has arrived, then begins the sweep: no settle time, which only a
+  /// reading at rest needs. The same poses as stop and go, so the same clearance proof
+  /// (docs/collect.md "Blended approach"). Off for "paper" and for robots without startMove.
+  bool blend_approach = true;
   MoveLimits move;      ///< limits sent with every move
   SafetyLimits safety;  ///< checked before every move
   /// Online estimate from this many observations on; re-plans with it when usable.

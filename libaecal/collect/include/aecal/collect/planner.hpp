@@ -5,6 +5,7 @@
 /// estimate it has at the time, so the plan improves as the online estimate does.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,12 +35,19 @@ Eigen::Isometry3d planTargetPose(const PlanningFrame& frame, const ProtocolTarge
 Eigen::Isometry3d searchStartPose(const Eigen::Isometry3d& base_T_tool_goal,
                                   const Eigen::Isometry3d& tool_T_image, double gap_mm);
 
-/// The order a run visits a protocol's first `fixed_targets` targets in: protocol order, or
-/// with `reorder` greedily by the smallest rotation from the last visited orientation
-/// (starting at the origin's; ties in protocol order). Depends on the protocol only, so a
-/// resumed run computes the same order.
+/// A protocol's first `fixed_targets` targets in protocol order, or with `reorder` greedily by
+/// the smallest rotation from the last visited orientation (starting at the origin's; ties in
+/// protocol order): the engine's visit order before issue 18 (CollectOptions::shortest_tour
+/// off), and the order unreachableTargets() checks. Depends on the protocol only.
 std::vector<std::size_t> protocolVisitOrder(const Protocol& protocol, std::size_t fixed_targets,
                                             bool reorder);
+
+/// The targets `targets` (protocol indices) greedily by the nearest orientation: from target
+/// `from`'s orientation (none: the origin's), always the smallest rotation next; ties in the
+/// order of `targets`.
+std::vector<std::size_t> nearestOrientationOrder(const Protocol& protocol,
+                                                 const std::vector<std::size_t>& targets,
+                                                 std::optional<std::size_t> from = std::nullopt);
 
 /// A target no run can reach: in the visit order, the rotation from the orientation before it
 /// (the origin's, or the previous target's that is not skipped) is larger than one move may

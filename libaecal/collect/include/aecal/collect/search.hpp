@@ -155,6 +155,14 @@ class MidPlaneSearch {
   virtual ~MidPlaneSearch() = default;
   virtual std::string name() const = 0;
   virtual SearchOutcome search(SearchAxis& axis, const SearchOptions& options) = 0;
+  /// True if search() with `options` on an axis whose canSweep() is `axis_can_sweep` starts
+  /// with a sweep: its first readings are taken while the arm moves, so the move before it
+  /// needs no settle (the engine's blended approach, docs/collect.md). Default: false.
+  virtual bool sweepsFirst(const SearchOptions& options, bool axis_can_sweep) const {
+    (void)options;
+    (void)axis_can_sweep;
+    return false;
+  }
 };
 
 /// The paper's search: steps of `coarse_step_mm` while TC rises; when it falls, move back by
@@ -185,6 +193,10 @@ class FastSearch final : public MidPlaneSearch {
  public:
   std::string name() const override { return "fast"; }
   SearchOutcome search(SearchAxis& axis, const SearchOptions& options) override;
+  /// fast_sweep on an axis that can sweep.
+  bool sweepsFirst(const SearchOptions& options, bool axis_can_sweep) const override {
+    return options.fast_sweep && axis_can_sweep;
+  }
   /// The search while moving (SearchOptions::fast_sweep); search() uses it when the axis can.
   SearchOutcome sweepSearch(SearchAxis& axis, const SearchOptions& options);
   /// Beam width remembered from the last fit [mm] (0 before the first).
