@@ -103,21 +103,33 @@ void EngineDevices::moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& cl
                                   opt_.move.speed_mm_per_s, opt_.move.accel_mm_per_s2),
                angle / opt_.move.angular_speed_rad_per_s);
   clock.sleepForS(std::min(least, timeout_s));
-  while (moveInProgress()) {
+  // Ended, and where it was sent: the sweep after it starts from there, so it must not begin
+  // from anywhere else (a controller that reports no move before its program runs, a move
+  // ended short).
+  double off_mm = 0, off_deg = 0;
+  for (;;) {
+    if (!moveInProgress()) {
+      ensureReady();  // a protective stop or a lost connection ended the move
+      const Eigen::Isometry3d p = pose();
+      off_mm = (p.translation() - base_T_tool.translation()).norm();
+      off_deg =
+          Eigen::AngleAxisd(p.linear().transpose() * base_T_tool.linear()).angle() * 180.0 / M_PI;
+      if (off_mm <= kArrivedMm && off_deg <= kArrivedDeg) return;
+    }
     checkStop();
     if (clock.nowS() - t0 > timeout_s) {
       robot_.stop();
       throw Pause{
           Status::RobotTimeout,
-          fmt::format("{}: the move to ({:.1f}, {:.1f}, {:.1f}) mm did not end within "
-                      "{:.1f} s",
+          fmt::format("{}: the move to ({:.1f}, {:.1f}, {:.1f}) mm did not end there "
+                      "within {:.1f} s (the arm was {:.2f} mm and {:.2f} deg from it "
+                      "when last at rest)",
                       robot_.name(), base_T_tool.translation().x(), base_T_tool.translation().y(),
-                      base_T_tool.translation().z(), timeout_s),
+                      base_T_tool.translation().z(), timeout_s, off_mm, off_deg),
           "check the controller (speed slider, program state), then resume"};
     }
     clock.sleepForS(kPollS);
   }
-  ensureReady();  // a protective stop or a lost connection ended the move
 }
 
 bool EngineDevices::moveInProgress() {

@@ -43,10 +43,10 @@ class EngineDevices {
   /// A move the caller reads the AE during (Robot::startMove).
   void startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits);
   /// A move without the settle (the blended approach, docs/collect.md): startMove with the
-  /// options' limits, then `clock` waits until the move has ended (the motion's least duration,
-  /// then polls every 2 ms, a 500 Hz controller cycle); Pause{RobotTimeout} (the arm stopped)
-  /// after options.move_timeout, and like move() for a fault or the stop flag. The robot must
-  /// support startMove.
+  /// options' limits, then `clock` waits until the move has ended with the arm within 1 mm and
+  /// 0.5 deg of the pose sent (the motion's least duration, then polls every 2 ms, a 500 Hz
+  /// controller cycle); Pause{RobotTimeout} (the arm stopped) after options.move_timeout, and
+  /// like move() for a fault or the stop flag. The robot must support startMove.
   void moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& clock);
   bool moveInProgress();
   void stop() noexcept { robot_.stop(); }
@@ -61,6 +61,10 @@ class EngineDevices {
  private:
   [[noreturn]] void robotFault(const std::exception& e, bool during_move);
   static constexpr double kPollS = 0.002;  ///< moveArriving's poll period [s]
+  /// moveArriving: the arm has arrived within this of the pose sent: 10 times a UR5's
+  /// repeatability (0.1 mm) and far below the approach's 5 mm clearance margin [mm], [deg].
+  static constexpr double kArrivedMm = 1.0;
+  static constexpr double kArrivedDeg = 0.5;
 
   GuardedRobot robot_;
   AeSensor& ae_;

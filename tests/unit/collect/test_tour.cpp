@@ -56,15 +56,25 @@ class RecordingRobot final : public Robot {
   }
   bool startMove(const Eigen::Isometry3d& T, const MoveLimits& l) override {
     sent.push_back({w_.robot().truePose(), T, true, approaching});
+    unseen = lag && approaching;
     return w_.robot().startMove(T, l);
   }
   bool supportsStartMove() const override { return true; }
-  bool moveInProgress() override { return w_.robot().moveInProgress(); }
+  bool moveInProgress() override {
+    if (unseen) {
+      unseen = false;
+      return false;  // as a controller that reports the move only once its program runs
+    }
+    return w_.robot().moveInProgress();
+  }
   void stop() noexcept override { w_.robot().stop(); }
   RobotState state() override { return w_.robot().state(); }
   std::string name() const override { return w_.robot().name(); }
   std::vector<Sent> sent;
   bool approaching = false;
+  /// After an approach's startMove, the first moveInProgress() says false.
+  bool lag = false;
+  bool unseen = false;
 
  private:
   sim::World& w_;
@@ -175,8 +185,8 @@ TEST_CASE("the shortest tour plans no longer than the nearest orientation and sh
         const std::vector<Eigen::Isometry3d> moves = vp.approachMoves(at, k);
         REQUIRE_FALSE(moves.empty());
         REQUIRE(moves.size() <= 2);
-        const Eigen::Isometry3d from = at == o ? frame.base_T_tool_origin
-                                               : planTargetPose(frame, protocol.targets[at]);
+        const Eigen::Isometry3d from =
+            at == o ? frame.base_T_tool_origin : planTargetPose(frame, protocol.targets[at]);
         const PathClearance cl =
             straightPathClearance(from, moves[0], frame.tool_T_image, frame.P_base,
                                   world.teach().base_up, 0.5 * opt.probe.aperture_mm);
@@ -322,4 +332,31 @@ TEST_CASE("an interrupted and resumed collection visits the targets as the unint
   const std::vector<std::size_t> greedy = protocolVisitOrder(fullProtocol(), 40, true);
   CHECK_FALSE(std::equal(order[0].begin(), order[0].end(), greedy.begin(),
                          [](int a, std::size_t b) { return static_cast<std::size_t>(a) == b; }));
+}
+
+TEST_CASE("a blended approach waits until the arm is where it was sent", "[collect][tour][sim]") {
+  // A robot that says "not moving" once right after an approach's move is started (before
+  // its program runs): the engine must not take that for the end of the move, else the sweep
+  // would start from part way along the approach, on a path no clearance proof passed. Every
+  // sweep that follows an approach must start within the arrival tolerance (1 mm) plus the
+  // arm's repeatability (0.1 mm) of the approach's last pose.
+  sim::World world(seededSimConfig(5));
+  RecordingRobot arm(world);
+  arm.lag = true;
+  const CollectOptions opt = optionsFor(world, "fast");
+  const fs::path path = scratch("lag.jsonl");
+  JournalWriter journal =
+      JournalWriter::create(path, quickProtocol(), world.teach(), opt.probe, "fast", {});
+  Collector c(arm, world.ae(), world.clock(), quickProtocol(), world.teach(), opt, journal);
+  const CollectReport rep =
+      c.run(nullptr, [&](const Progress& p) { arm.approaching = p.phase == Phase::Moving; });
+  REQUIRE(rep.status == Status::Completed);
+  int checked = 0;
+  for (std::size_t i = 1; i < arm.sent.size(); ++i) {
+    if (!arm.sent[i - 1].approach || arm.sent[i].approach) continue;
+    ++checked;
+    CHECK((arm.sent[i].from.translation() - arm.sent[i - 1].to.translation()).norm() <= 1.1);
+  }
+  CHECK(checked >= 14);
+  fs::remove(path);
 }
