@@ -234,6 +234,7 @@ void run(CheckArgs& a, bool sim_requested) {
           : nullptr;
   collect::CollectOptions opt;
   opt.applyStrategyPreset();
+  aecal::cli::applyAeLatency(a.dev, *world, opt);
   opt.probe = resumed ? resumed->probe : world->probe();
   if (!resumed) {
     if (same_world && !a.dev.sos_m_per_s && !a.dev.water_temperature_c)

@@ -3,14 +3,20 @@
 // CLI's CMake globs only cmd_*.cpp); included by cmd_collect.cpp and the collect_*.hpp helpers.
 // User guide: docs/collect.md.
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
 
 #include "aecal/bench/devices.hpp"
+#include "aecal/bench/world.hpp"
+#include "aecal/collect/engine.hpp"
+#include "aecal/core/error.hpp"
 #include "aecal/core/result.hpp"
 #include "commands.hpp"
 #include "gate_cli.hpp"
@@ -42,6 +48,7 @@ struct CollectArgs {
   std::string pace;               ///< --pace real|N: simulated runs at (N x) real time
   std::vector<int> skip_targets;  ///< --resume: targets to give up on (1-based)
   bool baud_given = false;        ///< --baud on this command line (else the journal's)
+  std::optional<double> ae_latency_s;  ///< --ae-latency: CollectOptions::ae_latency_s
   aecal::GateCriteria gate;       ///< the quality gate's bounds (gate_cli.hpp)
 
   bool hardwareRequested() const {
@@ -78,11 +85,40 @@ inline void addHardwareOptions(CLI::App* sub, CollectArgs& a) {
   sub->add_option("--dashboard-port", a.hardware.dashboard_port,
                   "Dashboard server port (default 29999)");
   sub->add_option("--baud", a.hardware.baud, "AE board line speed [baud]")->capture_default_str();
+  sub->add_option("--ae-latency", a.ae_latency_s,
+                  "Hardware sweeps: how long before its receipt an AE reading saw the AE [s]; "
+                  "each reading taken while the arm moves is paired with the robot's pose that "
+                  "much earlier (at 8 mm/s, 1 ms is 0.008 mm of mid-plane). Default: half the "
+                  "measured frame period plus the line time of one 20-byte reading at --baud "
+                  "(18.4 ms at 30 Hz and 115200 baud). A USB serial adapter's latency timer "
+                  "(FTDI: 16 ms unless set to 1) adds to it. How to measure it: "
+                  "docs/hardware.md 'Search while moving on a UR'")
+      ->type_name("S");
   sub->add_option("--ae-sensitivity-command", a.hardware.ae_sensitivity_command,
                   "The AE board's sensitivity command, COMMAND,ACK,MIN,MAX,STEP,NOMINAL (e.g. "
                   "SENS,OK,0,20,1,10: sends 'SENS 14', expects 'OK 14'; ACK may be empty); "
                   "default: the board has none, nothing is sent (docs/hardware.md)")
       ->type_name("SPEC");
+}
+
+/// --ae-latency into `opt` (CollectOptions::ae_latency_s), and on hardware the default
+/// latency's line time at the run's baud rate (the journal's when resuming). InvalidArgument
+/// for a latency that is not a number of seconds.
+inline void applyAeLatency(const CollectArgs& a, bench::CollectWorld& world,
+                           collect::CollectOptions& opt) {
+  if (a.ae_latency_s) {
+    if (!std::isfinite(*a.ae_latency_s) || std::abs(*a.ae_latency_s) > 1.0)
+      throw InvalidArgument(fmt::format(
+          "--ae-latency {}: give the AE reading's latency in seconds, e.g. 0.018 (at most 1 s "
+          "either way)",
+          *a.ae_latency_s));
+    opt.ae_latency_s = *a.ae_latency_s;
+  }
+  if (world.simWorld() != nullptr) return;
+  const nlohmann::json context = world.context();
+  if (context.contains("baud") && context.at("baud").is_number() &&
+      context.at("baud").get<double>() > 0)
+    opt.ae_line_s = collect::aeLineTimeS(context.at("baud").get<double>());
 }
 
 /// The tracked marker (docs/collect.md "Tracked marker").

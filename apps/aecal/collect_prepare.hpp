@@ -176,6 +176,7 @@ inline PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
   } catch (const aecal::InvalidArgument& e) {
     throw aecal::InvalidArgument(fmt::format("--ae-sensitivity: {}", e.what()));
   }
+  applyAeLatency(a, *r.world, r.opt);
   r.opt.probe = resuming ? contents->probe : r.world->probe();
   if (!resuming) r.opt.probe.sos_m_per_s = chooseSos(a, r.world.get());
   if (!a.workspace.empty()) {

@@ -4,3 +4,11 @@ if(TARGET aecal::collect AND TARGET aecal::sim)
   add_executable(bench_collect bench_collect.cpp)
   target_link_libraries(bench_collect PRIVATE aecal::collect aecal::sim fmt::fmt aecal_warnings)
 endif()
+# The same collection through the UR adapter and the serial AE adapter on the simulator's
+# servers (docs/benchmarks.md "Through the UR adapter"): stop and go against the sweep.
+if(TARGET aecal::collect AND TARGET aecal::sim_servers AND TARGET aecal::serial_ae
+   AND TARGET aecal::ur)
+  add_executable(bench_collect_ur bench_collect_ur.cpp)
+  target_link_libraries(bench_collect_ur PRIVATE aecal::collect aecal::sim_servers aecal::ur
+    aecal::serial_ae fmt::fmt aecal_warnings)
+endif()

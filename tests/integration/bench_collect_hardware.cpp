@@ -155,11 +155,15 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
   const fs::path result_path = dir.path / "run" / "result.json";
 
   const auto t0 = std::chrono::steady_clock::now();
+  // The search sweeps (UrRobot::startMove), each frame paired with the stamped RTDE pose at the
+  // bench's AE latency.
+  std::vector<std::string> devices = bench.robotArgs();
+  for (const std::string& arg : bench.aeLatencyArgs()) devices.push_back(arg);
   Child child(
       aecalArgv({"collect", "--ae", bench.ae.devicePath(), "--teach",
                  (dir.path / "teach.json").string(), "--water-temp", std::to_string(taught.water_c),
                  "--protocol", (dir.path / "bench8.json").string(), "-o", result_path.string()},
-                bench.robotArgs()),
+                devices),
       false);
   const std::optional<int> status = child.wait(90s);
   const double wall_s =

@@ -2,6 +2,7 @@
 #include "engine_axis.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <utility>
 
 #include "aecal/core/motion.hpp"
@@ -59,7 +60,12 @@ std::vector<AxisSample> EngineAxis::sweep(
   for (;;) {
     const bool moving = dev_.moveInProgress();
     const AeReading r = dev_.readValid();
-    const Eigen::Isometry3d p = dev_.averagedPose();
+    // Where the arm was when the frame saw the AE, from a robot's stamped stream; else the
+    // poses reported after the frame (docs/hardware.md "Search while moving on a UR").
+    const double latency_s =
+        opt_.ae_latency_s.value_or(defaultAeLatencyS(opt_.ae_line_s, framePeriodS()));
+    const std::optional<Eigen::Isometry3d> stamped = dev_.poseAt(r.t_s - latency_s);
+    const Eigen::Isometry3d p = stamped ? *stamped : dev_.averagedPose();
     if (last_t >= 0 && r.t_s > last_t) periods_.push_back(r.t_s - last_t);
     last_t = r.t_s;
     frames_.push_back({r, p});

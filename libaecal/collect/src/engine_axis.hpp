@@ -25,9 +25,10 @@ class EngineAxis final : public SearchAxis {
   double readTc(int reads) override;
   bool canSweep() const override;
   /// One move along y at `speed`, an AE frame after another; each frame's position is the
-  /// progress measured from the poses reported right after it (the simulator reports the pose
-  /// at the frame's time; on hardware the RTDE stream lags by a few ms, docs/simulator.md
-  /// "Timing").
+  /// progress measured from the robot's pose at the frame's stamp less the AE latency
+  /// (Robot::poseAt, CollectOptions::ae_latency_s: the UR adapter) or, from a robot without a
+  /// stamped stream, the poses reported right after it (the simulator reports the pose at the
+  /// frame's time; docs/simulator.md "Timing").
   std::vector<AxisSample> sweep(
       double s_to_mm, double speed_mm_per_s,
       const std::function<bool(const std::vector<AxisSample>&)>& keep_going) override;

@@ -92,13 +92,23 @@ bool EngineDevices::moveInProgress() {
   try {
     return robot_.moveInProgress();
   } catch (const Error& e) {
-    robotFault(e, false);
+    // A sweep's move that outlives its deadline is a robot timeout, as in move().
+    robot_.stop();
+    robotFault(e, true);
   }
 }
 
 Eigen::Isometry3d EngineDevices::pose() {
   try {
     return robot_.pose();
+  } catch (const Error& e) {
+    robotFault(e, false);
+  }
+}
+
+std::optional<Eigen::Isometry3d> EngineDevices::poseAt(double t_s) {
+  try {
+    return robot_.poseAt(t_s);
   } catch (const Error& e) {
     robotFault(e, false);
   }

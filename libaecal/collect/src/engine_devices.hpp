@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <exception>
+#include <optional>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -45,6 +46,9 @@ class EngineDevices {
   bool moveInProgress();
   void stop() noexcept { robot_.stop(); }
   Eigen::Isometry3d pose();
+  /// Robot::poseAt: the reported pose at `t_s` on the readings' clock, if the robot keeps a
+  /// stamped stream.
+  std::optional<Eigen::Isometry3d> poseAt(double t_s);
   /// Mean of options.pose_samples reported poses (translation mean, rotation re-orthonormalised):
   /// the controller streams its pose (UR: 500 Hz), each with noise; the mean of n has 1/sqrt(n).
   Eigen::Isometry3d averagedPose();

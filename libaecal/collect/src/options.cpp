@@ -50,6 +50,10 @@ const char* toString(Phase p) {
   return "unknown";
 }
 
+double defaultAeLatencyS(double line_s, double frame_period_s) {
+  return 0.5 * frame_period_s + line_s;
+}
+
 void CollectOptions::applyStrategyPreset() {
   if (strategy == "paper") {
     adjust_gap_mm = 5.0;

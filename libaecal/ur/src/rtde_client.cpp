@@ -153,8 +153,16 @@ struct RtdeClient::Impl {
       }
       ++stats.data_packages;
       last_data = s.received_at;
+      std::optional<RtdeSample> for_hook;
+      if (options.on_sample) for_hook = s;
       latest = std::move(s);
       lk.unlock();
+      if (for_hook) {
+        try {
+          options.on_sample(*for_hook);
+        } catch (...) {
+        }
+      }
       cv.notify_all();
       return;
     }

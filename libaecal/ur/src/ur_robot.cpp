@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <thread>
 #include <iomanip>
 #include <mutex>
 #include <sstream>
@@ -94,14 +95,80 @@ struct UrRobot::StopState {
   std::optional<std::string> last_error;
 };
 
+struct UrRobot::History {
+  explicit History(double span_s) : poses(span_s) {}
+  mutable std::mutex m;
+  PoseHistory poses;  // guarded by m
+};
+
+struct UrRobot::MovePlan {
+  Eigen::Isometry3d target;
+  std::string program;
+  double motion_s = 0;   ///< trapezoidal motion time [s]
+  double timeout_s = 0;  ///< 1.5 x motion_s + 2 s [s]
+  std::uint64_t stops_at_start = 0;
+  RtdeSample s0;  ///< the sample the plan started from
+};
+
+struct UrRobot::ActiveMove {
+  MovePlan plan;
+  SteadyClock::time_point t_send;
+};
+
+namespace {
+
+/// Where a sample puts the arm against a move's target.
+struct MoveCheck {
+  bool playing = false, at_rest = false, on_target = false;
+  double err_mm = 0, err_rad = 0;
+};
+
+MoveCheck checkMove(const RtdeSample& s, const Eigen::Isometry3d& target,
+                    const UrRobotOptions& o) {
+  MoveCheck c;
+  const Eigen::Isometry3d now = fromUrPose(toVector(*s.actual_tcp_pose));
+  c.err_mm = (now.translation() - target.translation()).norm();
+  c.err_rad = rotationAngle(now.linear(), target.linear());
+  double speed_mm = 0, speed_rad = 0;
+  if (s.actual_tcp_speed) {
+    const auto sp = toVector(*s.actual_tcp_speed);
+    speed_mm = sp.head<3>().norm() * 1000.0;
+    speed_rad = sp.tail<3>().norm();
+  }
+  c.playing = s.runtime_state && *s.runtime_state == rtde::runtime_state::kPlaying;
+  c.at_rest = speed_mm < o.settled_speed_mm_per_s && speed_rad < o.settled_angular_speed_rad_per_s;
+  c.on_target = c.err_mm <= o.position_tolerance_mm && c.err_rad <= o.rotation_tolerance_rad;
+  return c;
+}
+
+std::chrono::milliseconds ceilMs(double s) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(std::ceil(std::max(0.0, s) * 1000.0)));
+}
+
+}  // namespace
+
 UrRobot::UrRobot(UrRobotOptions options)
     : options_(std::move(options)),
+      history_(std::make_unique<History>(std::isfinite(options_.pose_history_s) &&
+                                                 options_.pose_history_s > 0
+                                             ? options_.pose_history_s
+                                             : 2.0)),
       rtde_([&] {
         RtdeClientOptions o;
         o.host = options_.host;
         o.port = options_.rtde_port;
         o.frequency_hz = options_.rtde_frequency_hz;
         o.request_timeout = options_.io_timeout;
+        // Every sample into the pose history, stamped on receipt (poseAt).
+        o.on_sample = [h = history_.get(), stamp_clock = options_.clock](const RtdeSample& s) {
+          if (!s.actual_tcp_pose) return;
+          const double receipt =
+              stamp_clock ? stamp_clock->nowS()
+                    : std::chrono::duration<double>(s.received_at.time_since_epoch()).count();
+          const Eigen::Isometry3d pose = fromUrPose(toVector(*s.actual_tcp_pose));
+          std::lock_guard lk(h->m);
+          h->poses.add(receipt, s.timestamp_s.value_or(receipt), pose);
+        };
         return o;
       }()),
       dashboard_(DashboardOptions{options_.host, options_.dashboard_port, options_.io_timeout}),
@@ -111,10 +178,11 @@ UrRobot::UrRobot(UrRobotOptions options)
   if (!positive(options_.position_tolerance_mm) || !positive(options_.rotation_tolerance_rad) ||
       !positive(options_.settled_speed_mm_per_s) ||
       !positive(options_.settled_angular_speed_rad_per_s) ||
-      !positive(options_.stop_accel_m_per_s2) || !positive(options_.program_start_timeout_s)) {
+      !positive(options_.stop_accel_m_per_s2) || !positive(options_.program_start_timeout_s) ||
+      !positive(options_.pose_history_s)) {
     throw InvalidArgument(
-        "UrRobotOptions: tolerances, settled speeds, stop_accel_m_per_s2 and "
-        "program_start_timeout_s must be finite and > 0");
+        "UrRobotOptions: tolerances, settled speeds, stop_accel_m_per_s2, "
+        "program_start_timeout_s and pose_history_s must be finite and > 0");
   }
   rtde_.connect();
   // The stream is only useful once data flows: wait for the first sample.
@@ -156,8 +224,8 @@ RobotState UrRobot::state() {
   return playing || moving ? RobotState::Moving : RobotState::Ready;
 }
 
-void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
-                     std::chrono::milliseconds timeout) {
+UrRobot::MovePlan UrRobot::planMove(const Eigen::Isometry3d& base_T_tool,
+                                    const MoveLimits& limits) {
   const auto positive = [](double x) { return std::isfinite(x) && x > 0; };
   if (!positive(limits.speed_mm_per_s) || !positive(limits.accel_mm_per_s2) ||
       !positive(limits.angular_speed_rad_per_s)) {
@@ -169,8 +237,11 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
   if (!base_T_tool.matrix().allFinite()) {
     throw InvalidArgument(name() + ": move target has non-finite entries");
   }
-  const std::uint64_t stops_at_start = stop_->stops.load();
-  const RtdeSample s0 = sampleOrThrow();
+  MovePlan plan;
+  plan.target = base_T_tool;
+  plan.stops_at_start = stop_->stops.load();
+  plan.s0 = sampleOrThrow();
+  const RtdeSample& s0 = plan.s0;
   if (const auto bits = stopBits(s0)) {
     throw RobotStopError(name() + " cannot move: " + describeStop(bits));
   }
@@ -190,31 +261,39 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
   const double angle = rotationAngle(start.linear(), base_T_tool.linear());
   const double omega = limits.angular_speed_rad_per_s;
   const double angular_accel = omega * limits.accel_mm_per_s2 / limits.speed_mm_per_s;
-  double v, a, motion_s;
+  double v, a;
   if (d_mm < 1e-3 && angle > 1e-9) {
     v = omega;
     a = angular_accel;
-    motion_s = trapezoidDurationS(angle, omega, angular_accel);
+    plan.motion_s = trapezoidDurationS(angle, omega, angular_accel);
   } else {
     double v_mm = limits.speed_mm_per_s;
     if (angle > 1e-9) v_mm = std::min(v_mm, d_mm * omega / angle);
     v = v_mm / 1000.0;
     a = limits.accel_mm_per_s2 / 1000.0;
-    motion_s = std::max(trapezoidDurationS(d_mm, v_mm, limits.accel_mm_per_s2),
-                        trapezoidDurationS(angle, omega, angular_accel));
+    plan.motion_s = std::max(trapezoidDurationS(d_mm, v_mm, limits.accel_mm_per_s2),
+                             trapezoidDurationS(angle, omega, angular_accel));
   }
   // Clamp to what the script formatter accepts (and a UR can do).
   v = std::min(v, 3.0);
   a = std::min(a, 20.0);
-  const double derived_s = 1.5 * motion_s + 2.0;
-  const double timeout_s = std::min(static_cast<double>(timeout.count()) / 1000.0, derived_s);
+  plan.timeout_s = 1.5 * plan.motion_s + 2.0;
+  plan.program = urscript::movelProgram(toUrPose(base_T_tool), a, v);
+  return plan;
+}
 
-  const std::string program = urscript::movelProgram(toUrPose(base_T_tool), a, v);
+void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits,
+                     std::chrono::milliseconds timeout) {
+  const MovePlan plan = planMove(base_T_tool, limits);
+  const double motion_s = plan.motion_s;
+  const double timeout_s =
+      std::min(static_cast<double>(timeout.count()) / 1000.0, plan.timeout_s);
+
   const auto t_send = SteadyClock::now();
-  script_.send(program);
+  script_.send(plan.program);
 
   bool seen_running = false;
-  std::uint64_t seq = s0.sequence;
+  std::uint64_t seq = plan.s0.sequence;
   while (true) {
     const double elapsed_s = std::chrono::duration<double>(SteadyClock::now() - t_send).count();
     const double left_s = timeout_s - elapsed_s;
@@ -224,38 +303,24 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
                          " not complete after " + fixed(timeout_s, 1) + " s (motion time " +
                          fixed(motion_s, 1) + " s); the arm was stopped");
     }
-    const RtdeSample s = rtde_.waitForNext(
-        seq, std::chrono::milliseconds(static_cast<std::int64_t>(std::ceil(left_s * 1000.0))));
+    const RtdeSample s = rtde_.waitForNext(seq, ceilMs(left_s));
     seq = s.sequence;
     if (const auto bits = stopBits(s)) {
       throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
                            " aborted by " + describeStop(bits));
     }
-    if (stop_->stops.load() != stops_at_start) {
+    if (stop_->stops.load() != plan.stops_at_start) {
       throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
                            " interrupted by stop()");
     }
     if (!s.actual_tcp_pose) continue;
-    const Eigen::Isometry3d now = fromUrPose(toVector(*s.actual_tcp_pose));
-    const double err_mm = (now.translation() - base_T_tool.translation()).norm();
-    const double err_rad = rotationAngle(now.linear(), base_T_tool.linear());
-    double speed_mm = 0, speed_rad = 0;
-    if (s.actual_tcp_speed) {
-      const auto sp = toVector(*s.actual_tcp_speed);
-      speed_mm = sp.head<3>().norm() * 1000.0;
-      speed_rad = sp.tail<3>().norm();
-    }
-    const bool playing = s.runtime_state && *s.runtime_state == rtde::runtime_state::kPlaying;
-    const bool at_rest = speed_mm < options_.settled_speed_mm_per_s &&
-                         speed_rad < options_.settled_angular_speed_rad_per_s;
-    const bool on_target =
-        err_mm <= options_.position_tolerance_mm && err_rad <= options_.rotation_tolerance_rad;
-    if (playing || !at_rest) seen_running = true;
-    if (!playing && at_rest && on_target) return;
-    if (seen_running && !playing && at_rest && !on_target) {
+    const MoveCheck c = checkMove(s, base_T_tool, options_);
+    if (c.playing || !c.at_rest) seen_running = true;
+    if (!c.playing && c.at_rest && c.on_target) return;
+    if (seen_running && !c.playing && c.at_rest && !c.on_target) {
       throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) + " ended " +
-                           fixed(err_mm, 2) + " mm / " +
-                           fixed(err_rad * 180.0 / 3.141592653589793, 2) +
+                           fixed(c.err_mm, 2) + " mm / " +
+                           fixed(c.err_rad * 180.0 / 3.141592653589793, 2) +
                            " deg from the target without a safety stop; the program was stopped "
                            "or replaced (another program sent? stop()?)");
     }
@@ -266,6 +331,127 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
                     "secondary interface (port " +
                     std::to_string(options_.secondary_port) +
                     ") is enabled, and the pendant's log");
+    }
+  }
+}
+
+bool UrRobot::startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits) {
+  active_.reset();
+  // A program still running (a previous move's, or the stopl of stop()): let it end first, so
+  // that what the stream shows after the send is this program's.
+  {
+    const auto t0 = SteadyClock::now();
+    RtdeSample s = sampleOrThrow();
+    while (s.actual_tcp_pose && !stopBits(s)) {
+      const MoveCheck c = checkMove(s, base_T_tool, options_);
+      if (!c.playing && c.at_rest) break;
+      const double left_s = options_.program_start_timeout_s -
+                            std::chrono::duration<double>(SteadyClock::now() - t0).count();
+      if (left_s <= 0) break;  // send anyway: the new program replaces it
+      try {
+        s = rtde_.waitForNext(s.sequence, ceilMs(left_s));
+      } catch (const TimeoutError&) {
+        break;
+      }
+    }
+  }
+  MovePlan plan = planMove(base_T_tool, limits);
+  const auto t_send = SteadyClock::now();
+  script_.send(plan.program);
+  std::uint64_t seq = plan.s0.sequence;
+  const Eigen::Isometry3d start = fromUrPose(toVector(*plan.s0.actual_tcp_pose));
+  const bool trivial =
+      (start.translation() - base_T_tool.translation()).norm() <= options_.position_tolerance_mm &&
+      rotationAngle(start.linear(), base_T_tool.linear()) <= options_.rotation_tolerance_rad;
+  while (true) {
+    const double elapsed_s = std::chrono::duration<double>(SteadyClock::now() - t_send).count();
+    const double left_s = options_.program_start_timeout_s - elapsed_s;
+    if (left_s <= 0) {
+      throw IoError(name() + ": the controller did not run the move program within " +
+                    fixed(options_.program_start_timeout_s, 1) +
+                    " s; check that the robot is in remote control mode (e-Series), that the "
+                    "secondary interface (port " +
+                    std::to_string(options_.secondary_port) +
+                    ") is enabled, and the pendant's log");
+    }
+    RtdeSample s;
+    try {
+      s = rtde_.waitForNext(seq, ceilMs(left_s));
+    } catch (const TimeoutError&) {
+      continue;  // the program-start deadline above says what is wrong
+    }
+    seq = s.sequence;
+    if (const auto bits = stopBits(s)) {
+      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
+                           " aborted by " + describeStop(bits));
+    }
+    if (stop_->stops.load() != plan.stops_at_start) {
+      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
+                           " interrupted by stop()");
+    }
+    if (!s.actual_tcp_pose) continue;
+    const MoveCheck c = checkMove(s, base_T_tool, options_);
+    if (c.playing || !c.at_rest) break;
+    // A move to where the arm already is may run between two samples: done.
+    if (trivial && c.on_target) return true;
+  }
+  active_ = std::make_unique<ActiveMove>(ActiveMove{std::move(plan), t_send});
+  return true;
+}
+
+bool UrRobot::moveInProgress() {
+  if (!active_) return false;
+  const RtdeSample s = sampleOrThrow();
+  const MovePlan& plan = active_->plan;
+  if (stopBits(s) || stop_->stops.load() != plan.stops_at_start) {
+    active_.reset();  // state() says which stop
+    return false;
+  }
+  if (!s.actual_tcp_pose) return true;
+  const MoveCheck c = checkMove(s, plan.target, options_);
+  if (!c.playing && c.at_rest) {
+    const Eigen::Vector3d target = plan.target.translation();
+    active_.reset();
+    if (c.on_target) return false;
+    throw RobotStopError(name() + ": move to " + point(target) + " ended " + fixed(c.err_mm, 2) +
+                         " mm / " + fixed(c.err_rad * 180.0 / 3.141592653589793, 2) +
+                         " deg from the target without a safety stop; the program was stopped "
+                         "or replaced (another program sent?)");
+  }
+  const double elapsed_s =
+      std::chrono::duration<double>(SteadyClock::now() - active_->t_send).count();
+  if (elapsed_s > plan.timeout_s) {
+    const Eigen::Vector3d target = plan.target.translation();
+    const double timeout_s = plan.timeout_s, motion_s = plan.motion_s;
+    active_.reset();
+    stop();
+    throw TimeoutError(name() + ": move to " + point(target) + " not complete after " +
+                       fixed(timeout_s, 1) + " s (motion time " + fixed(motion_s, 1) +
+                       " s); the arm was stopped");
+  }
+  return true;
+}
+
+std::optional<Eigen::Isometry3d> UrRobot::poseAt(double t_s) {
+  if (!std::isfinite(t_s)) return std::nullopt;
+  const auto deadline = SteadyClock::now() + std::chrono::milliseconds(50);
+  std::uint64_t seq = 0;
+  if (const auto l = rtde_.latest()) seq = l->sequence;
+  for (;;) {
+    std::optional<double> newest;
+    {
+      std::lock_guard lk(history_->m);
+      if (auto p = history_->poses.at(t_s)) return p;
+      newest = history_->poses.newestStampS();
+    }
+    // Before the history: nothing to wait for. Past it: the stream has not passed t_s yet.
+    if (!newest || t_s < *newest || !rtde_.connected()) return std::nullopt;
+    const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - SteadyClock::now());
+    if (left.count() <= 0) return std::nullopt;
+    try {
+      seq = rtde_.waitForNext(seq, left).sequence;
+    } catch (const Error&) {
+      return std::nullopt;
     }
   }
 }

@@ -6,7 +6,7 @@ set(collect_test_libs aecal::collect aecal::io)
 if(TARGET aecal::sim)
   list(APPEND collect_test_sources test_engine_sim.cpp test_session.cpp test_target_source.cpp
     test_sensitivity.cpp
-    test_tracker_collect.cpp)
+    test_tracker_collect.cpp test_sweep_pose_at.cpp)
   list(APPEND collect_test_libs aecal::sim)
 endif()
 aecal_test(NAME collect_tests SOURCES ${collect_test_sources} LIBS ${collect_test_libs})

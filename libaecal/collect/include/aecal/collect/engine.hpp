@@ -76,6 +76,16 @@ using ProgressFn = std::function<void(const Progress&)>;
 
 class TargetSource;
 
+/// The serial line time of one AE reading at `baud` [s]: 20 bytes (a "128,1234,64,250\r\n"
+/// line and room) of 10 bits each (8N1).
+constexpr double aeLineTimeS(double baud) { return 20.0 * 10.0 / baud; }
+/// The default AE latency (CollectOptions::ae_latency_s) [s]: half of `frame_period_s` (the US
+/// machine fires its lines one after another through a frame and the board reports once per
+/// frame: the line that saw the AE fired anywhere in it, half a frame before the report on
+/// average) plus `line_s` (the report's own serial line time; the stamp is taken when its last
+/// byte arrives). docs/hardware.md "Search while moving on a UR" says how to measure it.
+double defaultAeLatencyS(double line_s, double frame_period_s);
+
 /// Options of a collection. Lengths [mm], times [s] unless named.
 struct CollectOptions {
   /// "fast" (default) or "paper". Also selects the workflow details below through
@@ -136,6 +146,16 @@ struct CollectOptions {
   /// Reported poses averaged for a measurement (search positions, the recorded pose): the
   /// controller streams its pose (UR: 500 Hz), each with noise; the mean of n has 1/sqrt(n).
   int pose_samples = 8;
+  /// Sweeps on a robot that keeps a time-stamped pose stream (Robot::poseAt; the UR adapter):
+  /// each AE frame is paired with the pose at its stamp (AeReading::t_s, on receipt) less this
+  /// latency, the time from the moment the frame saw the AE to its receipt [s]. nullopt:
+  /// defaultAeLatencyS(ae_line_s, the frame period the sweep measures). A robot without a
+  /// stamped stream (the simulator's) pairs each frame with the poses reported after it
+  /// (docs/hardware.md "Search while moving on a UR").
+  std::optional<double> ae_latency_s;
+  /// The serial line time of one AE reading, for the default latency [s]: aeLineTimeS(115200),
+  /// 1.74 ms. `aecal collect` sets it from --baud.
+  double ae_line_s = aeLineTimeS(115200.0);
   /// With a tracker (Collector's `tracker`): how the marker's pose is recorded with each
   /// observation (docs/collect.md "Tracked marker").
   TrackerRecordOptions tracker;

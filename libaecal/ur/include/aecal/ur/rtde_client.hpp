@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,6 +23,8 @@ namespace aecal::ur {
 
 /// The outputs UrRobot needs; the default recipe.
 std::vector<std::string> defaultRtdeOutputs();
+
+struct RtdeSample;
 
 /// How to reach and configure the RTDE interface.
 struct RtdeClientOptions {
@@ -39,6 +42,10 @@ struct RtdeClientOptions {
   /// While streaming, this long without a data package means the connection is lost.
   /// 0.5 s is 62 periods at 125 Hz: no healthy controller is that late.
   std::chrono::milliseconds data_timeout{500};
+  /// Called on the client's io thread with every data package, after latest() has it and
+  /// before waitForNext() callers are woken (UrRobot keeps its pose history with it). Must
+  /// be quick and must not call this client's blocking functions; what it throws is ignored.
+  std::function<void(const RtdeSample&)> on_sample;
 };
 
 /// One data package, decoded. UR units: metres, radians, rotation vectors.
