@@ -143,14 +143,16 @@ TEST_CASE("a fast collection through UrRobot sweeps, and its poses are on the tr
     CHECK(c.moves <= collect::SearchOptions{}.fast_max_sweeps);
     CHECK(c.reads >= 10);
   }
-  // The bound. A recorded pose is a sweep's frame moved onto the fitted peak: its error is the
-  // peak fit's (the sweep ends at fast_sweep_sd_mm = 0.04 mm, or 1.5 times that after a
-  // second pass: sd <= 0.06 mm), plus the shift of the TC peak by the AE's directivity at 20
-  // deg (up to 0.1 mm, docs/benchmarks.md), plus the pairing: with the frame on its own step of
-  // the stream (latency above) none; a pairing one frame off (1/30 s at up to 8 mm/s) is
-  // 0.27 mm. Mean: E|y| = 0.8 sd = 0.048 mm for the fit, plus the directivity's share, 0.1 mm;
-  // a pairing a frame late or early throughout would add 0.27 mm. Worst of 8: 3 sd + 0.1 =
-  // 0.28 mm.
+  // The bound. A recorded pose is a sweep's frame moved onto the fitted peak. Its error: the
+  // peak fit's, from the counting noise (a sweep ends at fast_sweep_sd_mm = 0.04 mm, or within
+  // 1.5 times that: sd <= 0.06 mm); the shift of the TC peak by the AE's directivity on the
+  // two targets turned 20 deg about image x (about 0.05 mm each, between the 15 and 30 deg
+  // figures of docs/benchmarks.md; at most 0.1 mm); and the pairing: with each frame on its
+  // own step of the stream (the latency above) none, one frame off (1/30 s at up to 8 mm/s)
+  // 0.27 mm. Mean of 8: E|y| = 0.8 sd = 0.048 mm, plus 2/8 of 0.05 mm, 0.06 mm; 0.1 mm leaves
+  // room for one frame in seven paired a frame off, and fails a pairing that is off
+  // throughout (the default latency here, or the pose read after the frame: 0.2 mm,
+  // docs/benchmarks.md "Through the UR adapter"). Worst: 3 sd + 0.1 mm = 0.28 mm.
   const std::vector<double> e = run.midPlaneErrors();
   double mean = 0;
   for (double x : e) mean += x / static_cast<double>(e.size());
