@@ -49,7 +49,14 @@ class SweepWatch final : public ForwardingRobot {
       controller_.scheduleProtectiveStop(controller_.snapshot().t_s + 0.25);
     return robot_.startMove(T, limits);
   }
+  std::optional<Eigen::Isometry3d> poseAt(double t_s) override {
+    auto p = robot_.poseAt(t_s);
+    ++asked;
+    if (p) ++answered;
+    return p;
+  }
   int sweeps = 0;
+  int asked = 0, answered = 0;  ///< poseAt calls (one per sweep frame), and those answered
   std::optional<int> stop_in_sweep;
 
  private:
@@ -99,6 +106,8 @@ struct UrCollection {
     collect::Collector c(robot, ae, clock, protocol, teach, opt, journal);
     const collect::CollectReport rep = c.run();
     sweeps = robot.sweeps;
+    pose_at_asked = robot.asked;
+    pose_at_answered = robot.answered;
     costs = c.costs();
     observations = c.observations();
     state_after = ur_robot.state();
@@ -119,6 +128,7 @@ struct UrCollection {
   BenchSim bench;
   aecal::test::ScratchDir dir{"bench_sweep"};
   int sweeps = 0;
+  int pose_at_asked = 0, pose_at_answered = 0;
   std::vector<collect::SearchCost> costs;
   std::vector<Observation> observations;
   RobotState state_after = RobotState::Ready;
@@ -139,6 +149,10 @@ TEST_CASE("a fast collection through UrRobot sweeps, and its poses are on the tr
   // a sweep's: 1-2 moves through the beam reading every frame, where stop and go makes 4+
   // moves of 4 frames each (docs/collect.md "Search while moving").
   CHECK(run.sweeps >= 9);
+  // Every frame of every sweep was paired from the stamped stream, none by the fallback (the
+  // pose read after the frame).
+  CHECK(run.pose_at_asked >= 9 * 10);
+  CHECK(run.pose_at_answered == run.pose_at_asked);
   for (const collect::SearchCost& c : run.costs) {
     CHECK(c.moves <= collect::SearchOptions{}.fast_max_sweeps);
     CHECK(c.reads >= 10);
