@@ -2,8 +2,9 @@
 // on loopback) and the serial AE adapter (the board on a pty) against the simulator's servers
 // in this process (what aecal-sim serves), in scaled time. Rows: stop and go (the fast search
 // without its sweep: what the adapter did before it could start a move), the sweep with each
-// frame paired with UrRobot::poseAt at aecal-sim's latency, at the hardware default latency,
-// and with the pose read after the frame (no poseAt). Times are simulated seconds (wall x the
+// frame paired with UrRobot::poseAt at the default latency (the one aecal-sim's board has,
+// docs/simulator.md "aecal-sim's AE timing"), at a latency one frame too long (what a wrong
+// --ae-latency costs), and with the pose read after the frame (no poseAt). Times are simulated seconds (wall x the
 // time scale) per protocol observation, approach + search + record, the origin excluded;
 // mid-plane error = |y|, y the AE's true elevational offset in the image of the recorded pose.
 //
@@ -35,16 +36,16 @@ using namespace aecal;
 
 namespace {
 
-enum class Mode { StopAndGo, SweepSimLatency, SweepDefaultLatency, SweepPoseAfter };
+enum class Mode { StopAndGo, SweepDefaultLatency, SweepLatencyFrameOff, SweepPoseAfter };
 
 const char* modeName(Mode m) {
   switch (m) {
     case Mode::StopAndGo:
       return "stop and go (before)";
-    case Mode::SweepSimLatency:
-      return "sweep, poseAt, --ae-latency -half frame (aecal-sim's)";
     case Mode::SweepDefaultLatency:
-      return "sweep, poseAt, default latency (hardware's)";
+      return "sweep, poseAt, default latency";
+    case Mode::SweepLatencyFrameOff:
+      return "sweep, poseAt, latency one frame too long";
     case Mode::SweepPoseAfter:
       return "sweep, pose read after the frame";
   }
@@ -93,11 +94,14 @@ RunStats runOnce(Mode mode, std::uint64_t seed, double time_scale, const Protoco
 
   collect::CollectOptions opt;
   opt.applyStrategyPreset();
+  // The same switches as bench_collect (docs/benchmarks.md "Collection").
+  if (std::getenv("AECAL_BENCH_GREEDY_ORDER")) opt.shortest_tour = false;
+  if (std::getenv("AECAL_BENCH_NO_BLEND")) opt.blend_approach = false;
   if (mode == Mode::StopAndGo) opt.search.fast_sweep = false;
-  // aecal-sim computes each AE frame at the end of its period, one frame ahead of the wall
-  // clock, and its RTDE stream reports that frame's pose until the next one: the frame's pose
-  // is the stream's over the frame period after the receipt (docs/hardware.md).
-  if (mode == Mode::SweepSimLatency) opt.ae_latency_s = -0.5 * frame_period_s / time_scale;
+  // The default latency plus one frame period (of wall time): a mis-set --ae-latency.
+  if (mode == Mode::SweepLatencyFrameOff)
+    opt.ae_latency_s = collect::defaultAeLatencyS(opt.ae_line_s, frame_period_s / time_scale) +
+                       frame_period_s / time_scale;
   Teach teach;
   {
     std::lock_guard lk(controller.worldMutex());
@@ -156,7 +160,7 @@ int main(int argc, char** argv) {
       "| mode | s/obs | moves/search | TC reads/search | mid-plane error mean / max [mm] | mean "
       "signed y [mm] | completed | wall s/run |\n| --- | --- | --- | --- | --- | --- | --- | --- "
       "|\n");
-  for (Mode mode : {Mode::StopAndGo, Mode::SweepSimLatency, Mode::SweepDefaultLatency,
+  for (Mode mode : {Mode::StopAndGo, Mode::SweepDefaultLatency, Mode::SweepLatencyFrameOff,
                     Mode::SweepPoseAfter}) {
     RunStats agg;
     int completed = 0;

@@ -31,7 +31,6 @@ TEST_CASE("aecal check --robot --ae rechecks a hardware calibration and finds a 
   const std::string run = (dir.path / "run" / "result.json").string();
   std::vector<std::string> dev = bench.robotArgs();
   dev.insert(dev.end(), {"--ae", bench.ae.devicePath()});
-  for (const std::string& arg : bench.aeLatencyArgs()) dev.push_back(arg);  // sweeps' pairing
   {
     test::Child c(
         test::aecalArgv({"collect", "--teach", (dir.path / "teach.json").string(), "--water-temp",

@@ -156,9 +156,8 @@ TEST_CASE("aecal collect --robot --ae --teach calibrates the simulated UR5 over 
 
   const auto t0 = std::chrono::steady_clock::now();
   // The search sweeps (UrRobot::startMove), each frame paired with the stamped RTDE pose at the
-  // bench's AE latency.
+  // default AE latency (the one aecal-sim's board has: docs/simulator.md "aecal-sim's AE timing").
   std::vector<std::string> devices = bench.robotArgs();
-  for (const std::string& arg : bench.aeLatencyArgs()) devices.push_back(arg);
   Child child(
       aecalArgv({"collect", "--ae", bench.ae.devicePath(), "--teach",
                  (dir.path / "teach.json").string(), "--water-temp", std::to_string(taught.water_c),

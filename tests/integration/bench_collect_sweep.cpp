@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "aecal/collect/engine.hpp"
@@ -73,6 +74,12 @@ struct UrCollection {
     ro.secondary_port = bench.servers.secondaryPort();
     ro.dashboard_port = bench.servers.dashboardPort();
     ur::UrRobot ur_robot(ro);
+    // The pose history starts with the RTDE stream: a frame read in its first tens of ms asks
+    // for a time before it (the default latency before a sweep has measured the frame period
+    // is 18.4 ms) and is paired with the pose after it instead (docs/hardware.md). A collection
+    // reaches its first sweep after the origin's approach; here, wait 0.1 s so the test is
+    // about the sweeps' pairing, not the first 20 ms after a connect.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
     serial_ae::SerialAeOptions ao;
     ao.device = bench.ae.devicePath();
     serial_ae::SerialAeSensor ae(ao);
@@ -83,21 +90,15 @@ struct UrCollection {
     collect::CollectOptions opt;
     opt.applyStrategyPreset();  // fast
     Teach teach;
-    double frame_period_s = 0;
     {
       std::lock_guard lk(bench.controller.worldMutex());
       const sim::World& w = bench.controller.world();
       opt.probe = w.localisingProbe();
       teach = w.teach();
-      frame_period_s = w.config().ae.frame_period_s;
     }
-    // aecal-sim's AE latency. Its world advances in AE frames: each frame is computed at the
-    // end of its frame period, one frame ahead of the wall clock, and written at once; until
-    // the next frame the RTDE stream reports that frame's pose. So the pose of a frame is the
-    // RTDE stream's over the frame period after the line's receipt; its middle, half a frame
-    // (of wall time) after the receipt, is a latency of -half a frame (docs/hardware.md "Search
-    // while moving on a UR").
-    opt.ae_latency_s = -0.5 * frame_period_s / kTimeScale;
+    // The default AE latency (half the measured frame period and a 115200-baud line): aecal-sim
+    // takes each frame at the wall time it ends and holds its line for just that long
+    // (docs/simulator.md "aecal-sim's AE timing"), as the default models a board.
     const Protocol protocol = io::parseProtocol(BenchSim::kBench8Protocol, "bench8");
     const fs::path path = dir.path / "sweep.journal.jsonl";
     fs::remove(path);
@@ -162,11 +163,11 @@ TEST_CASE("a fast collection through UrRobot sweeps, and its poses are on the tr
   // 1.5 times that: sd <= 0.06 mm); the shift of the TC peak by the AE's directivity on the
   // two targets turned 20 deg about image x (about 0.05 mm each, between the 15 and 30 deg
   // figures of docs/benchmarks.md; at most 0.1 mm); and the pairing: with each frame on its
-  // own step of the stream (the latency above) none, one frame off (1/30 s at up to 8 mm/s)
-  // 0.27 mm. Mean of 8: E|y| = 0.8 sd = 0.048 mm, plus 2/8 of 0.05 mm, 0.06 mm; 0.1 mm leaves
-  // room for one frame in seven paired a frame off, and fails a pairing that is off
-  // throughout (the default latency here, or the pose read after the frame: 0.2 mm,
-  // docs/benchmarks.md "Through the UR adapter"). Worst: 3 sd + 0.1 mm = 0.28 mm.
+  // stamp less the default latency none, one frame off (1/30 s at up to 8 mm/s) 0.27 mm. Mean
+  // of 8: E|y| = 0.8 sd = 0.048 mm, plus 2/8 of 0.05 mm, 0.06 mm; 0.1 mm leaves room for one
+  // frame in seven paired a frame off, and fails a pairing that is off throughout (a latency a
+  // frame off, or the pose read after the frame: 0.2 mm, docs/benchmarks.md "Through the UR
+  // adapter"). Worst: 3 sd + 0.1 mm = 0.28 mm.
   const std::vector<double> e = run.midPlaneErrors();
   double mean = 0;
   for (double x : e) mean += x / static_cast<double>(e.size());

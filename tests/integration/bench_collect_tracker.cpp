@@ -65,7 +65,6 @@ TEST_CASE("aecal collect --tracker records PlusServer-like marker poses on the s
                                    "--tracker",    where,
                                    "-o",           result.string()};
   for (const std::string& a : bench.robotArgs()) args.push_back(a);
-  for (const std::string& a : bench.aeLatencyArgs()) args.push_back(a);  // the sweeps' pairing
   Child child(args, false);
   const std::optional<int> status = child.wait(180s);
   INFO(child.output());

@@ -78,16 +78,6 @@ struct BenchSim {
             "--dashboard-port", std::to_string(servers.dashboardPort())};
   }
 
-  /// `aecal collect --ae-latency` for this bench: its world computes each AE frame at the end
-  /// of its period, one frame ahead of the wall clock, and its RTDE stream reports that
-  /// frame's pose until the next one, so a line's pose is the stream's half a frame (of wall
-  /// time) after its receipt (docs/hardware.md "Search while moving on a UR").
-  std::vector<std::string> aeLatencyArgs() {
-    std::lock_guard lk(controller.worldMutex());
-    const double frame_s = controller.world().config().ae.frame_period_s;
-    return {"--ae-latency", std::to_string(-0.5 * frame_s / controller.options().time_scale)};
-  }
-
   /// Eight targets: +-20 deg about each image axis, two at zero rotation (enough for X and its
   /// covariance: 24 equations for 12 unknowns in the closed form); a hardware run of it takes
   /// seconds in scaled time.

@@ -12,7 +12,6 @@
 
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
-#include "aecal/core/motion.hpp"
 
 namespace aecal::collect::detail {
 
@@ -91,18 +90,12 @@ void EngineDevices::startMove(const Eigen::Isometry3d& base_T_tool, const MoveLi
 }
 
 void EngineDevices::moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& clock) {
-  const Eigen::Isometry3d from = pose();
   startMove(base_T_tool, opt_.move);
   const double t0 = clock.nowS();
   const double timeout_s = std::chrono::duration<double>(opt_.move_timeout).count();
-  // The motion takes at least the translation's trapezoid and the rotation at full angular
-  // speed (below its trapezoid, whose acceleration the limits do not give).
-  const double angle = Eigen::AngleAxisd(from.linear().transpose() * base_T_tool.linear()).angle();
-  const double least =
-      std::max(trapezoidDurationS((base_T_tool.translation() - from.translation()).norm(),
-                                  opt_.move.speed_mm_per_s, opt_.move.accel_mm_per_s2),
-               angle / opt_.move.angular_speed_rad_per_s);
-  clock.sleepForS(std::min(least, timeout_s));
+  // Polled from the start, not after the motion's least duration on `clock`: a controller
+  // whose time runs faster than the host's (aecal-sim --time-scale) ends the move sooner than
+  // that, and waiting it out cost a scaled run more than the settle the blend saves.
   // Ended, and where it was sent: the sweep after it starts from there, so it must not begin
   // from anywhere else (a controller that reports no move before its program runs, a move
   // ended short).

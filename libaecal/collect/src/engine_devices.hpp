@@ -45,8 +45,8 @@ class EngineDevices {
   void startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& limits);
   /// A move without the settle (the blended approach, docs/collect.md): startMove with the
   /// options' limits, then `clock` waits until the move has ended with the arm within 1 mm and
-  /// 0.5 deg of the pose sent (the motion's least duration, then polls every 2 ms, a 500 Hz
-  /// controller cycle); Pause{RobotTimeout} (the arm stopped) after options.move_timeout, and
+  /// 0.5 deg of the pose sent (polled every 2 ms from the start, a 500 Hz controller cycle);
+  /// Pause{RobotTimeout} (the arm stopped) after options.move_timeout, and
   /// like move() for a fault or the stop flag. The robot must support startMove.
   void moveArriving(const Eigen::Isometry3d& base_T_tool, Clock& clock);
   bool moveInProgress();

@@ -294,25 +294,66 @@ std::uint64_t SimRobot::movesAccepted() const {
 // ------------------------------------------------------------------------------------------
 // SimAeSensor
 
+namespace {
+
+/// Whether frame `index` finds the board unplugged (by hand or by a scripted fault).
+bool aeUnpluggedAt(WorldState& s, std::uint64_t index) {
+  return !s.plugged || s.aeFault(FaultKind::AeUnplugged, index);
+}
+
+IoError aeUnpluggedError(const WorldState& s) {
+  return IoError(fmt::format(
+      "sim AE: end of file on the AE line at t = {:.3f} s: the board is unplugged; plug it "
+      "back in (SimAeSensor::replug) and reopen",
+      s.now));
+}
+
+/// Frame `index`'s reading at the World's current time and pose (SimAeSensor::read and
+/// readFrameEndingNow): the physics, the counting noise and the scripted reading faults.
+AeReading frameReadingLocked(WorldState& s, std::uint64_t index) {
+  ReadingTruth truth = s.truthAt(s.truePose());
+  truth.jitter_samples = s.cfg.ae.trigger_jitter_samples * s.gauss();
+  const double count_noise = s.gauss();
+  AeReading r;
+  r.ntotal = s.cfg.probe.element_count;
+  r.es = truth.nearest_element;
+  r.dly_samples = std::round(truth.tof_samples + truth.jitter_samples);
+  // False counts of the board's noise add to the AE's (docs/simulator.md "AE sensitivity");
+  // none at or below noise_onset_level, so the nominal setting reads as it always has.
+  const double mean = truth.tc_expected + falseCountsPerFrame(s.cfg.ae, s.ae_level);
+  if (mean > 0.0) {
+    const double counts =
+        std::min(std::round(mean + s.cfg.ae.tc_noise_scale * std::sqrt(mean) * count_noise),
+                 s.cfg.ae.tc_saturation);
+    r.tc = counts >= s.cfg.ae.tc_threshold ? static_cast<int>(counts) : 0;
+  }
+  if (s.aeFault(FaultKind::GarbageReading, index)) {
+    const int n = r.ntotal;
+    r.es = static_cast<int>(std::floor(s.uniform() * 3 * n)) - n;  // in [-n, 2n)
+    r.dly_samples = std::round(-100.0 + 5100.0 * s.uniform());
+    r.tc = static_cast<int>(std::floor(s.uniform() * 2.0 * s.cfg.ae.tc_max));
+    truth.fault = "garbage";
+  } else if (s.aeFault(FaultKind::StuckReading, index) && s.last_reading) {
+    r = *s.last_reading;
+    truth.fault = "stuck";
+  }
+  r.t_s = s.now;
+  s.last_reading = r;
+  s.last_truth = truth;
+  return r;
+}
+
+}  // namespace
+
 AeReading SimAeSensor::read(std::chrono::milliseconds timeout) {
   WorldState& s = *world_.s_;
   std::lock_guard lock(s.mu);
   const double timeout_s = static_cast<double>(timeout.count()) / 1000.0;
   const double deadline = s.now + timeout_s;
-  auto unplugged = [&s](std::uint64_t index) {
-    if (s.plugged && !s.aeFault(FaultKind::AeUnplugged, index)) return false;
-    return true;
-  };
-  auto unpluggedError = [&s]() {
-    return IoError(fmt::format(
-        "sim AE: end of file on the AE line at t = {:.3f} s: the board is unplugged; plug it "
-        "back in (SimAeSensor::replug) and reopen",
-        s.now));
-  };
   for (;;) {
-    if (unplugged(s.frames)) {
+    if (aeUnpluggedAt(s, s.frames)) {
       ++s.frames;
-      throw unpluggedError();
+      throw aeUnpluggedError(s);
     }
     const double t_next = s.now + s.cfg.ae.frame_period_s;
     if (t_next > deadline) {
@@ -324,40 +365,20 @@ AeReading SimAeSensor::read(std::chrono::milliseconds timeout) {
     }
     s.advanceTo(t_next, false);
     const std::uint64_t index = s.frames++;
-    if (unplugged(index)) throw unpluggedError();
+    if (aeUnpluggedAt(s, index)) throw aeUnpluggedError(s);
     if (s.aeFault(FaultKind::DropReading, index)) continue;
-
-    ReadingTruth truth = s.truthAt(s.truePose());
-    truth.jitter_samples = s.cfg.ae.trigger_jitter_samples * s.gauss();
-    const double count_noise = s.gauss();
-    AeReading r;
-    r.ntotal = s.cfg.probe.element_count;
-    r.es = truth.nearest_element;
-    r.dly_samples = std::round(truth.tof_samples + truth.jitter_samples);
-    // False counts of the board's noise add to the AE's (docs/simulator.md "AE sensitivity");
-    // none at or below noise_onset_level, so the nominal setting reads as it always has.
-    const double mean = truth.tc_expected + falseCountsPerFrame(s.cfg.ae, s.ae_level);
-    if (mean > 0.0) {
-      const double counts =
-          std::min(std::round(mean + s.cfg.ae.tc_noise_scale * std::sqrt(mean) * count_noise),
-                   s.cfg.ae.tc_saturation);
-      r.tc = counts >= s.cfg.ae.tc_threshold ? static_cast<int>(counts) : 0;
-    }
-    if (s.aeFault(FaultKind::GarbageReading, index)) {
-      const int n = r.ntotal;
-      r.es = static_cast<int>(std::floor(s.uniform() * 3 * n)) - n;  // in [-n, 2n)
-      r.dly_samples = std::round(-100.0 + 5100.0 * s.uniform());
-      r.tc = static_cast<int>(std::floor(s.uniform() * 2.0 * s.cfg.ae.tc_max));
-      truth.fault = "garbage";
-    } else if (s.aeFault(FaultKind::StuckReading, index) && s.last_reading) {
-      r = *s.last_reading;
-      truth.fault = "stuck";
-    }
-    r.t_s = s.now;
-    s.last_reading = r;
-    s.last_truth = truth;
-    return r;
+    return frameReadingLocked(s, index);
   }
+}
+
+AeReading SimAeSensor::readFrameEndingNow() {
+  WorldState& s = *world_.s_;
+  std::lock_guard lock(s.mu);
+  const std::uint64_t index = s.frames++;
+  if (aeUnpluggedAt(s, index)) throw aeUnpluggedError(s);
+  if (s.aeFault(FaultKind::DropReading, index))
+    throw TimeoutError(fmt::format("sim AE: frame {} dropped at t = {:.3f} s", index, s.now));
+  return frameReadingLocked(s, index);
 }
 
 AeSensor::SensitivityRange SimAeSensor::sensitivityRange() const {

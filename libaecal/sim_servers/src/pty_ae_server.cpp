@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -359,10 +360,23 @@ std::string PtyAeServer::lastError() const {
 }
 
 PtyAeServer::Source simAeSource(SimController& controller, std::chrono::milliseconds timeout) {
-  return [&controller, timeout]() -> std::optional<AeReading> {
-    const std::lock_guard<std::recursive_mutex> lock(controller.worldMutex());
-    controller.snapshot();  // world -> wall time, even with no RTDE client driving it
-    return controller.world().ae().read(timeout);
+  (void)timeout;  // a frame is read as it ends: nothing to wait for
+  return [&controller]() -> std::optional<AeReading> {
+    AeReading r;
+    double hold_s = 0;
+    {
+      const std::lock_guard<std::recursive_mutex> lock(controller.worldMutex());
+      controller.snapshot();  // world -> wall time, even with no RTDE client driving it
+      r = controller.world().ae().readFrameEndingNow();
+      hold_s = 0.5 * controller.world().config().ae.frame_period_s /
+                   controller.options().time_scale +
+               kSimAeLineS;
+    }
+    // The board's report leaves half a frame after the frame saw the AE, on average, and its
+    // line takes its serial time: the latency the reader's default assumes (docs/hardware.md
+    // "Search while moving on a UR"). Outside the world's lock: the RTDE stream goes on.
+    std::this_thread::sleep_for(std::chrono::duration<double>(hold_s));
+    return r;
   };
 }
 

@@ -137,7 +137,7 @@ void SimController::advanceLocked(double t_s) {
   // Step event to event (move end, a thread's sync() or sleep, the watchdog's deadline) so a
   // program's next statement runs when it is due, however coarse the callers' time steps are.
   // A scheduled protective stop is a World event: it strikes at its time whoever advances the
-  // clock (the AE board's reads run the World a frame ahead of the RTDE stream).
+  // clock (an in-process SimAeSensor::read runs the World a frame ahead of the RTDE stream).
   for (int guard = 0; guard < 10000000 && w.nowS() < t_s; ++guard) {
     stepProgramLocked();
     const double now = w.nowS();

@@ -1,8 +1,9 @@
 // The simulator's protective-stop fault injector fires at the stated point, whichever path
-// advances the clock. aecal-sim's AE board reads a frame ahead of the RTDE stream (each read
-// runs the World to its next frame slot), and the stop used to be checked only when the RTDE
-// path advanced the World: with the board served it fired late or never (issue 17: across 7
-// runs the pause came after 0, 2, 2, 2, 6, 11 observations, once not at all).
+// advances the clock. A board that reads ahead of the RTDE stream (SimAeSensor::read runs the
+// World to its next frame slot; aecal-sim's board did so before it took frames as they end,
+// docs/simulator.md "aecal-sim's AE timing"), and the stop used to be checked only when the
+// RTDE path advanced the World: with the board served it fired late or never (issue 17: across
+// 7 runs the pause came after 0, 2, 2, 2, 6, 11 observations, once not at all).
 
 #include <catch2/catch.hpp>
 

@@ -162,6 +162,12 @@ class SimAeSensor final : public AeSensor {
   /// with the World's time. Dropped frames are waited through; TimeoutError when `timeout` of
   /// simulated time passes without a line; IoError at once while unplugged.
   AeReading read(std::chrono::milliseconds timeout) override;
+  /// The reading of the frame that ends at the World's current time, without waiting for the
+  /// next one: the clock stays where it is. For a board paced by a wall clock (aecal-sim's pty
+  /// board, sim_servers::simAeSource; docs/simulator.md "aecal-sim's AE timing"), whose frames
+  /// must not run the World ahead of the RTDE stream. The same physics, faults and random draws
+  /// per frame as read(); a dropped frame throws TimeoutError, an unplugged board IoError.
+  AeReading readFrameEndingNow();
   std::string name() const override { return "sim AE"; }
   /// The simulated board has a sensitivity setting (docs/simulator.md "AE sensitivity").
   bool supportsSensitivity() const override { return true; }

@@ -140,12 +140,19 @@ class PtyAeServer {
   std::string command_buf_;  // bytes from the reader without a line end yet
 };
 
+/// The serial time of one reading line that simAeSource holds its lines for [s]: 20 bytes of 10
+/// bits at 115200 baud, the reader's default (CollectOptions::ae_line_s).
+inline constexpr double kSimAeLineS = 20.0 * 10.0 / 115200.0;
+
 /// The source for the simulator's AE behind a SimController (what aecal-sim serves): under the
 /// controller's world lock, bring the world to the current wall time (SimController::snapshot)
-/// and read the next frame. Without the first step nothing advances simulated time while no
-/// RTDE client is connected and the board is unplugged (an unplugged SimAeSensor does not
-/// advance time), so a timed AE unplug fault would never end. Simulated time then leads the
-/// wall clock by at most one frame. `controller` must outlive the server.
+/// and take the frame that ends then (SimAeSensor::readFrameEndingNow: the clock is not run
+/// ahead, so the RTDE stream keeps reporting the arm's pose at wall time); then, outside the
+/// lock, hold the line for half a frame (of wall time) and kSimAeLineS before the server
+/// writes it: a hardware board's latency as the reader's default models it (docs/simulator.md
+/// "aecal-sim's AE timing"). Without the first step nothing would advance simulated time while
+/// no RTDE client is connected, so a timed AE unplug fault would never end. `timeout` is
+/// ignored (kept for source compatibility). `controller` must outlive the server.
 PtyAeServer::Source simAeSource(SimController& controller,
                                 std::chrono::milliseconds timeout = std::chrono::milliseconds(100));
 
