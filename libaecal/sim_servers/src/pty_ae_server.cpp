@@ -7,7 +7,9 @@
 
 #include <cerrno>
 #include <cmath>
+#include <deque>
 #include <filesystem>
+#include <memory>
 #include <system_error>
 #include <thread>
 #include <utility>
@@ -361,21 +363,44 @@ std::string PtyAeServer::lastError() const {
 
 PtyAeServer::Source simAeSource(SimController& controller, std::chrono::milliseconds timeout) {
   (void)timeout;  // a frame is read as it ends: nothing to wait for
-  return [&controller]() -> std::optional<AeReading> {
-    AeReading r;
-    double hold_s = 0;
+  using SteadyClock = std::chrono::steady_clock;
+  struct Pending {
+    SteadyClock::time_point due;
+    AeReading reading;
+  };
+  // Frames taken but not yet due, oldest first. The hold may exceed a frame period (at
+  // --time-scale 20 a frame is 1.7 ms of wall time, the line alone 1.74 ms), so frames queue
+  // here rather than the frame thread sleeping through its next tick.
+  auto pending = std::make_shared<std::deque<Pending>>();
+  return [&controller, pending]() -> std::optional<AeReading> {
+    const SteadyClock::time_point now = SteadyClock::now();
+    double frame_s = 0;  // one frame of wall time
     {
       const std::lock_guard<std::recursive_mutex> lock(controller.worldMutex());
       controller.snapshot();  // world -> wall time, even with no RTDE client driving it
-      r = controller.world().ae().readFrameEndingNow();
-      hold_s = 0.5 * controller.world().config().ae.frame_period_s /
-                   controller.options().time_scale +
-               kSimAeLineS;
+      frame_s = controller.world().config().ae.frame_period_s / controller.options().time_scale;
+      const double hold_s = 0.5 * frame_s + kSimAeLineS;
+      try {
+        pending->push_back({now + std::chrono::duration_cast<SteadyClock::duration>(
+                                      std::chrono::duration<double>(hold_s)),
+                            controller.world().ae().readFrameEndingNow()});
+      } catch (const TimeoutError&) {  // a dropped frame: nothing to send for it
+      } catch (const IoError&) {
+        pending->clear();  // unplugged: the lines in flight are lost with the cable
+        throw;
+      }
     }
     // The board's report leaves half a frame after the frame saw the AE, on average, and its
     // line takes its serial time: the latency the reader's default assumes (docs/hardware.md
-    // "Search while moving on a UR"). Outside the world's lock: the RTDE stream goes on.
-    std::this_thread::sleep_for(std::chrono::duration<double>(hold_s));
+    // "Search while moving on a UR"). The oldest frame is due within one frame period of this
+    // tick; wait for it outside the world's lock (the RTDE stream goes on), then send it. One
+    // due only after the next tick waits for that tick.
+    const auto next_tick = now + std::chrono::duration_cast<SteadyClock::duration>(
+                                     std::chrono::duration<double>(frame_s));
+    if (pending->empty() || pending->front().due >= next_tick) return std::nullopt;
+    std::this_thread::sleep_until(pending->front().due);
+    const AeReading r = pending->front().reading;
+    pending->pop_front();
     return r;
   };
 }
