@@ -1,6 +1,9 @@
 // `aecal check --robot --ae` end to end: the real binary against the simulator's servers (RTDE +
-// URScript + dashboard on free loopback ports, the AE board on a pseudo-terminal) in 20x scaled
-// time. A hardware collection, a check of it (the devices, teach and probe from the
+// URScript + dashboard on free loopback ports, the AE board on a pseudo-terminal) in 5x scaled
+// time: the searches sweep, pairing each AE frame with the RTDE pose at its stamp, and at 20x a
+// host scheduling delay of 1 ms is 20 ms of the robot's motion (0.16 mm at 8 mm/s), enough on a
+// loaded machine for the check of an unchanged probe to see the AE move (docs/hardware.md "On
+// aecal-sim"). A hardware collection, a check of it (the devices, teach and probe from the
 // calibration's journal), then a remount of the simulated probe and a check that finds it.
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -24,7 +27,7 @@ using test::BenchSim;
 
 TEST_CASE("aecal check --robot --ae rechecks a hardware calibration and finds a remount",
           "[check][hardware]") {
-  BenchSim bench(20.0, test::seededSimConfig(9));
+  BenchSim bench(5.0, test::seededSimConfig(9));
   aecal::test::ScratchDir dir("check_hw");
   const BenchSim::Taught taught = bench.taught(/*with_probe=*/false);
   io::writeTeach(taught.teach, dir.path / "teach.json");
