@@ -57,4 +57,19 @@ inline double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+/// `T` moved by `d_base_mm` in the base frame.
+inline Eigen::Isometry3d shifted(const Eigen::Isometry3d& T, const Eigen::Vector3d& d_base_mm) {
+  Eigen::Isometry3d out = T;
+  out.translation() += d_base_mm;
+  return out;
+}
+
+/// Move limits at `speed_mm_per_s` and 500 mm/s^2.
+inline MoveLimits limits(double speed_mm_per_s) {
+  MoveLimits l;
+  l.speed_mm_per_s = speed_mm_per_s;
+  l.accel_mm_per_s2 = 500.0;
+  return l;
+}
+
 }  // namespace aecal::test

@@ -17,22 +17,10 @@
 
 using namespace aecal;
 using namespace std::chrono_literals;
+using test::limits;
 using test::secondsSince;
+using test::shifted;
 using test::UrBench;
-
-namespace {
-Eigen::Isometry3d shifted(const Eigen::Isometry3d& T, const Eigen::Vector3d& d_base_mm) {
-  Eigen::Isometry3d out = T;
-  out.translation() += d_base_mm;
-  return out;
-}
-MoveLimits limits(double speed_mm_per_s) {
-  MoveLimits l;
-  l.speed_mm_per_s = speed_mm_per_s;
-  l.accel_mm_per_s2 = 500.0;
-  return l;
-}
-}  // namespace
 
 TEST_CASE("moveTo reaches the target and completes after the motion, not before") {
   UrBench bench;

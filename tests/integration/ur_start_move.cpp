@@ -17,24 +17,14 @@
 
 using namespace aecal;
 using namespace std::chrono_literals;
+using test::limits;
 using test::secondsSince;
+using test::shifted;
 using test::UrBench;
 
 namespace {
-Eigen::Isometry3d shifted(const Eigen::Isometry3d& T, const Eigen::Vector3d& d_base_mm) {
-  Eigen::Isometry3d out = T;
-  out.translation() += d_base_mm;
-  return out;
-}
-MoveLimits limits(double speed_mm_per_s) {
-  MoveLimits l;
-  l.speed_mm_per_s = speed_mm_per_s;
-  l.accel_mm_per_s2 = 500.0;
-  return l;
-}
 double steadyNowS() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 }  // namespace
 

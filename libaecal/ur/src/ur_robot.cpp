@@ -2,10 +2,10 @@
 
 #include <atomic>
 #include <cmath>
-#include <thread>
 #include <iomanip>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "aecal/core/error.hpp"
 #include "aecal/core/ur_pose.hpp"
@@ -123,8 +123,7 @@ struct MoveCheck {
   double err_mm = 0, err_rad = 0;
 };
 
-MoveCheck checkMove(const RtdeSample& s, const Eigen::Isometry3d& target,
-                    const UrRobotOptions& o) {
+MoveCheck checkMove(const RtdeSample& s, const Eigen::Isometry3d& target, const UrRobotOptions& o) {
   MoveCheck c;
   const Eigen::Isometry3d now = fromUrPose(toVector(*s.actual_tcp_pose));
   c.err_mm = (now.translation() - target.translation()).norm();
@@ -143,6 +142,18 @@ MoveCheck checkMove(const RtdeSample& s, const Eigen::Isometry3d& target,
 
 std::chrono::milliseconds ceilMs(double s) {
   return std::chrono::milliseconds(static_cast<std::int64_t>(std::ceil(std::max(0.0, s) * 1000.0)));
+}
+
+/// RobotStopError for the move of `who` to `target` when sample `s` shows a safety stop, or when
+/// stop() was called since the move began (the stop count moved from `stops_at_start`).
+void throwIfStopped(const std::string& who, const Eigen::Isometry3d& target, const RtdeSample& s,
+                    std::uint64_t stops_now, std::uint64_t stops_at_start) {
+  if (const auto bits = stopBits(s))
+    throw RobotStopError(who + ": move to " + point(target.translation()) + " aborted by " +
+                         describeStop(bits));
+  if (stops_now != stops_at_start)
+    throw RobotStopError(who + ": move to " + point(target.translation()) +
+                         " interrupted by stop()");
 }
 
 }  // namespace
@@ -164,7 +175,7 @@ UrRobot::UrRobot(UrRobotOptions options)
           if (!s.actual_tcp_pose) return;
           const double receipt =
               stamp_clock ? stamp_clock->nowS()
-                    : std::chrono::duration<double>(s.received_at.time_since_epoch()).count();
+                          : std::chrono::duration<double>(s.received_at.time_since_epoch()).count();
           const Eigen::Isometry3d pose = fromUrPose(toVector(*s.actual_tcp_pose));
           std::lock_guard lk(h->m);
           h->poses.add(receipt, s.timestamp_s.value_or(receipt), pose);
@@ -286,8 +297,7 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
                      std::chrono::milliseconds timeout) {
   const MovePlan plan = planMove(base_T_tool, limits);
   const double motion_s = plan.motion_s;
-  const double timeout_s =
-      std::min(static_cast<double>(timeout.count()) / 1000.0, plan.timeout_s);
+  const double timeout_s = std::min(static_cast<double>(timeout.count()) / 1000.0, plan.timeout_s);
 
   const auto t_send = SteadyClock::now();
   script_.send(plan.program);
@@ -305,14 +315,7 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
     }
     const RtdeSample s = rtde_.waitForNext(seq, ceilMs(left_s));
     seq = s.sequence;
-    if (const auto bits = stopBits(s)) {
-      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
-                           " aborted by " + describeStop(bits));
-    }
-    if (stop_->stops.load() != plan.stops_at_start) {
-      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
-                           " interrupted by stop()");
-    }
+    throwIfStopped(name(), base_T_tool, s, stop_->stops.load(), plan.stops_at_start);
     if (!s.actual_tcp_pose) continue;
     const MoveCheck c = checkMove(s, base_T_tool, options_);
     if (c.playing || !c.at_rest) seen_running = true;
@@ -381,14 +384,7 @@ bool UrRobot::startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& 
       continue;  // the program-start deadline above says what is wrong
     }
     seq = s.sequence;
-    if (const auto bits = stopBits(s)) {
-      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
-                           " aborted by " + describeStop(bits));
-    }
-    if (stop_->stops.load() != plan.stops_at_start) {
-      throw RobotStopError(name() + ": move to " + point(base_T_tool.translation()) +
-                           " interrupted by stop()");
-    }
+    throwIfStopped(name(), base_T_tool, s, stop_->stops.load(), plan.stops_at_start);
     if (!s.actual_tcp_pose) continue;
     const MoveCheck c = checkMove(s, base_T_tool, options_);
     if (c.playing || !c.at_rest) break;
