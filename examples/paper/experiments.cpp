@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -194,6 +195,10 @@ Exp3Result runExperiment3(const Exp3Options& options) {
         rp[static_cast<std::size_t>(s)].push_back(reconstructionPrecisionNormMm(eval, asResult));
         const double e = meanCornerErrorMm(Xk, world.trueToolTImage(), probe);
         err[static_cast<std::size_t>(s)].push_back(e);
+        if (std::getenv("AECAL_BENCH_VERBOSE"))
+          fmt::print(stderr, "{} {} seed {}: mean corner error {:.3f} mm, {} points\n",
+                     collection, toString(solvers[s]),
+                     options.seed + static_cast<std::uint64_t>(k), e, run.observations.size());
         if (e < kReachedCornerErrorMm) ++reached[static_cast<std::size_t>(s)];
       }
     }
