@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -124,12 +126,12 @@ TEST_CASE("aecal-sim --protective-stop-at stops a move at that simulated time") 
   CHECK(robot.state() == aecal::RobotState::ProtectiveStop);
 }
 
-// With the AE board served, its frame reads run the World up to one frame (1/30 s) ahead of
-// the RTDE stream, and the stop was checked only on the RTDE path: it fired late or never
-// (issue 17). Now it strikes at its time in the World. Three runs, each must say so on the
-// primary interface (the controller's log: the World's time of the stop) and show it in the
-// RTDE stream no later than the package stamped T (the stream reports the World, which the
-// board keeps up to a frame, plus the server's scheduling delay, ahead of the stamps).
+// With the AE board served, its frame reads used to run the World up to one frame (1/30 s)
+// ahead of the RTDE stream, and the stop was checked only on the RTDE path: it fired late or
+// never (issue 17). Now it strikes at its time in the World. Three runs, each must say so on
+// the primary interface (the controller's log: the World's time of the stop) and show it in
+// the RTDE stream no later than the package stamped T (each package reports the World at its
+// stamp or, when another path has advanced it, later).
 TEST_CASE("aecal-sim --protective-stop-at fires at the stated time with the AE board served") {
   for (int run = 0; run < 3; ++run) {
     SimProcess sim({"--rtde-port", "0", "--primary-port", "0", "--secondary-port", "0",
@@ -141,21 +143,33 @@ TEST_CASE("aecal-sim --protective-stop-at fires at the stated time with the AE b
     aecal::ur::RtdeClientOptions ro;
     ro.port = sim.port("rtde_port");
     ro.frequency_hz = 500.0;
+    // Every package, on the client's thread: waitForNext() returns the newest one and skips
+    // those a loaded machine's test thread was too late for, which would move the first stop
+    // seen past the first one sent.
+    std::mutex m;
+    std::optional<double> first_stopped, last_stamp;
+    ro.on_sample = [&](const aecal::ur::RtdeSample& s) {
+      std::lock_guard lk(m);
+      if (s.timestamp_s) last_stamp = *s.timestamp_s;
+      if (!first_stopped && s.timestamp_s && s.safety_status_bits &&
+          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped))
+        first_stopped = *s.timestamp_s;
+    };
     aecal::ur::RtdeClient rtde(ro);
     rtde.connect();
-    std::optional<double> first_stopped;
     std::uint64_t seq = 0;
-    while (!first_stopped) {
-      const auto s = rtde.waitForNext(seq, 2000ms);
-      seq = s.sequence;
-      REQUIRE(s.timestamp_s);
-      REQUIRE(*s.timestamp_s < 3.0);
-      if (s.safety_status_bits &&
-          (*s.safety_status_bits & aecal::ur::rtde::safety_bit::kProtectiveStopped)) {
-        first_stopped = *s.timestamp_s;
-      }
+    for (;;) {
+      seq = rtde.waitForNext(seq, 2000ms).sequence;
+      std::lock_guard lk(m);
+      REQUIRE(last_stamp);
+      REQUIRE(*last_stamp < 3.0);
+      if (first_stopped) break;
     }
-    CHECK(*first_stopped <= 1.5 + 1e-9);
+    const double first_stop_stamp = [&] {
+      std::lock_guard lk(m);
+      return *first_stopped;
+    }();
+    CHECK(first_stop_stamp <= 1.5 + 1e-9);
     // Primary-interface packages until the text message: int32 size | uint8 type 20 | uint64
     // timestamp | int8 source | uint8 0 (text) | text.
     std::string text;
