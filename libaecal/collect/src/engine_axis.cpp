@@ -66,7 +66,7 @@ std::vector<AxisSample> EngineAxis::sweep(
         opt_.ae_latency_s.value_or(defaultAeLatencyS(opt_.ae_line_s, framePeriodS()));
     const std::optional<Eigen::Isometry3d> stamped = dev_.poseAt(r.t_s - latency_s);
     const Eigen::Isometry3d p = stamped ? *stamped : dev_.averagedPose();
-    if (last_t >= 0 && r.t_s > last_t) periods_.push_back(r.t_s - last_t);
+    if (last_t >= 0 && r.t_s > last_t) dev_.noteFramePeriod(r.t_s - last_t);
     last_t = r.t_s;
     frames_.push_back({r, p});
     out.push_back(AxisSample{progress(p), static_cast<double>(r.tc), 1,
@@ -82,11 +82,6 @@ std::vector<AxisSample> EngineAxis::sweep(
   return out;
 }
 
-double EngineAxis::framePeriodS() const {
-  if (periods_.size() < 3) return 1.0 / 30.0;
-  std::vector<double> p = periods_;
-  std::nth_element(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(p.size() / 2), p.end());
-  return p[p.size() / 2];
-}
+double EngineAxis::framePeriodS() const { return dev_.framePeriodS(); }
 
 }  // namespace aecal::collect::detail

@@ -32,7 +32,7 @@ class EngineAxis final : public SearchAxis {
   std::vector<AxisSample> sweep(
       double s_to_mm, double speed_mm_per_s,
       const std::function<bool(const std::vector<AxisSample>&)>& keep_going) override;
-  /// The median period between a sweep's frames (1/30 s before three were seen).
+  /// The board's frame period measured over the collection's sweeps (EngineDevices).
   double framePeriodS() const override;
 
   /// Readings taken at the current position since the last move.
@@ -55,7 +55,6 @@ class EngineAxis final : public SearchAxis {
   std::function<void(double)> on_tc_;
   std::vector<AeReading> readings_;
   std::vector<Frame> frames_;
-  std::vector<double> periods_;
 };
 
 }  // namespace aecal::collect::detail

@@ -143,6 +143,18 @@ Eigen::Isometry3d EngineDevices::pose() {
   }
 }
 
+void EngineDevices::noteFramePeriod(double dt_s) {
+  frame_periods_.push_back(dt_s);
+  if (frame_periods_.size() > kFramePeriods) frame_periods_.erase(frame_periods_.begin());
+}
+
+double EngineDevices::framePeriodS() const {
+  if (frame_periods_.size() < 3) return 1.0 / 30.0;
+  std::vector<double> p = frame_periods_;
+  std::nth_element(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(p.size() / 2), p.end());
+  return p[p.size() / 2];
+}
+
 std::optional<Eigen::Isometry3d> EngineDevices::poseAt(double t_s) {
   try {
     return robot_.poseAt(t_s);

@@ -7,6 +7,7 @@
 #include <exception>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -61,9 +62,18 @@ class EngineDevices {
   /// The next valid AE frame (ES in [1, ntotal], DLY >= 0, TC >= 0), within
   /// options.max_invalid_readings attempts; Pause{ProbeMismatch} for a wrong element count.
   AeReading readValid();
+  /// Notes the time between two consecutive AE frames of a sweep on the reader's clock [s].
+  void noteFramePeriod(double dt_s);
+  /// The board's frame period as the reader's clock sees it: the median of the last 64 noted
+  /// over the whole collection (a property of the board, not of one search); 1/30 s before
+  /// three were noted [s].
+  double framePeriodS() const;
 
  private:
   [[noreturn]] void robotFault(const std::exception& e, bool during_move);
+  /// The frame periods framePeriodS() takes its median of: the latest kFramePeriods.
+  static constexpr std::size_t kFramePeriods = 64;
+  std::vector<double> frame_periods_;  ///< oldest first
   static constexpr double kPollS = 0.002;  ///< moveArriving's poll period [s]
   /// moveArriving: the arm has arrived within this of the pose sent: 10 times a UR5's
   /// repeatability (0.1 mm) and far below the approach's 5 mm clearance margin [mm], [deg].

@@ -168,9 +168,9 @@ struct CollectOptions {
   /// Sweeps on a robot that keeps a time-stamped pose stream (Robot::poseAt; the UR adapter):
   /// each AE frame is paired with the pose at its stamp (AeReading::t_s, on receipt) less this
   /// latency, the time from the moment the frame saw the AE to its receipt [s]. nullopt:
-  /// defaultAeLatencyS(ae_line_s, the frame period the sweep measures). A robot without a
-  /// stamped stream (the simulator's) pairs each frame with the poses reported after it
-  /// (docs/hardware.md "Search while moving on a UR").
+  /// defaultAeLatencyS(ae_line_s, the frame period the collection's sweeps measure). A robot
+  /// without a stamped stream (the simulator's) pairs each frame with the poses reported after
+  /// it (docs/hardware.md "Search while moving on a UR").
   std::optional<double> ae_latency_s;
   /// The serial line time of one AE reading, for the default latency [s]: aeLineTimeS(115200),
   /// 1.74 ms. `aecal collect` sets it from --baud.
