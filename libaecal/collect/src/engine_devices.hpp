@@ -73,7 +73,6 @@ class EngineDevices {
   [[noreturn]] void robotFault(const std::exception& e, bool during_move);
   /// The frame periods framePeriodS() takes its median of: the latest kFramePeriods.
   static constexpr std::size_t kFramePeriods = 64;
-  std::vector<double> frame_periods_;  ///< oldest first
   static constexpr double kPollS = 0.002;  ///< moveArriving's poll period [s]
   /// moveArriving: the arm has arrived within this of the pose sent: 10 times a UR5's
   /// repeatability (0.1 mm) and far below the approach's 5 mm clearance margin [mm], [deg].
@@ -84,6 +83,7 @@ class EngineDevices {
   AeSensor& ae_;
   const CollectOptions& opt_;
   const std::atomic<bool>* stop_flag_ = nullptr;
+  std::vector<double> frame_periods_;  ///< noteFramePeriod's, oldest first
 };
 
 }  // namespace aecal::collect::detail
