@@ -27,7 +27,8 @@ namespace {
 PyResult solve(const py::object& data, const std::string& solver, const std::string& engine,
                bool scale, const std::string& robust, double robust_scale, const std::string& frame,
                const py::object& init, const py::object& sigma, const std::string& outliers,
-               const std::string& noise, int bootstrap, bool leave_one_out, std::uint64_t seed,
+               const std::string& noise, const std::string& directivity, int bootstrap,
+               bool leave_one_out, std::uint64_t seed,
                double max_corner_sigma, double max_rotation_sigma, double max_scale_ratio,
                double max_noise_ratio, const std::string& pose, const py::object& tracker_sigma) {
   aecal::SolveOptions o;
@@ -45,6 +46,7 @@ PyResult solve(const py::object& data, const std::string& solver, const std::str
   o.frame = frame;
   o.outliers = outliers;
   o.noise = noise;
+  o.directivity = directivity;
   o.bootstrap = bootstrap;
   o.leave_one_out = leave_one_out;
   o.seed = seed;
@@ -224,7 +226,7 @@ void bindSolve(py::module_& m) {
         py::arg("engine") = "dense-lm", py::arg("scale") = false, py::arg("robust") = "none",
         py::arg("robust_scale") = 3.0, py::arg("frame") = "image", py::arg("init") = "closed-form",
         py::arg("sigma") = py::none(), py::arg("outliers") = "auto", py::arg("noise") = "auto",
-        py::arg("bootstrap") = 0, py::arg("leave_one_out") = false, py::arg("seed") = 1,
+        py::arg("directivity") = "correct", py::arg("bootstrap") = 0, py::arg("leave_one_out") = false, py::arg("seed") = 1,
         py::arg("max_corner_sigma") = aecal::GateCriteria{}.max_corner_sigma_mm,
         py::arg("max_rotation_sigma") = aecal::GateCriteria{}.max_rotation_sigma_deg,
         py::arg("max_scale_ratio") = aecal::GateCriteria{}.max_scale_ratio,

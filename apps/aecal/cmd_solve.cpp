@@ -276,6 +276,14 @@ void run(const SolveArgs& a) {
                       "per axis,\nelse --sigma); estimated; stated (--sigma as given)")
           ->check(CLI::IsMember({"auto", "estimated", "stated"}))
           ->capture_default_str();
+      sub->add_option("--directivity", a->opt.directivity,
+                      "correct: estimate the AE's directivity from the TC profiles' peaks and "
+                      "move each\nsearched observation's AE off the image plane by the shift it "
+                      "gives the TC peak\n(docs/solvers.md \"Directivity correction\"); "
+                      "consider: keep the data as recorded\nand count the whole shift as "
+                      "uncertainty. Only data with TC profiles (aecal collect)")
+          ->check(CLI::IsMember({"correct", "consider"}))
+          ->capture_default_str();
       sub->add_option("--outliers", a->opt.outliers,
                       "auto: RANSAC when more residuals are large than chance predicts at this "
                       "n;\nransac: always; keep: never")

@@ -10,6 +10,8 @@
 //
 // --no-parent-data checks with the stored covariance blocks as independent (what a check does
 // without the parent's data set) instead of the joint covariance from the data set.
+// AECAL_BENCH_NO_DIRECTIVITY_CORRECTION=1 re-solves each calibration without the directivity
+// correction (docs/solvers.md "Directivity correction"), so its checks compare as recorded.
 // AECAL_BENCH_VERBOSE=1 prints each check's test on stderr (as bench_collect and bench_adaptive
 // print their details; docs/benchmarks.md "Recheck of a calibration").
 //
@@ -34,6 +36,7 @@
 #include "aecal/core/metrics.hpp"
 #include "aecal/core/protocol.hpp"
 #include "aecal/sim/world.hpp"
+#include "aecal/solve/pipeline.hpp"
 
 namespace fs = std::filesystem;
 using namespace aecal;
@@ -148,7 +151,12 @@ int main(int argc, char** argv) {
     opt.probe = w.localisingProbe();
     const std::string tag = std::to_string(run);
     Dataset parent_data_set;
-    const auto parent = calibrateWorld(w, opt, dir / ("cal" + tag + ".jsonl"), &parent_data_set);
+    auto parent = calibrateWorld(w, opt, dir / ("cal" + tag + ".jsonl"), &parent_data_set);
+    if (parent && std::getenv("AECAL_BENCH_NO_DIRECTIVITY_CORRECTION")) {
+      PipelineOptions po;  // the calibration as recorded (docs/solvers.md "Directivity correction")
+      po.correct_directivity = false;
+      parent = calibrate(parent_data_set, po);
+    }
     if (!parent || !parent->covariance_X) continue;
     const CheckPrior prior = checkPrior(*parent, parent_data ? &parent_data_set : nullptr,
                                         parent_data_set.probe);

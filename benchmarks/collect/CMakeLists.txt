@@ -2,7 +2,8 @@
 # reports simulated time and search costs rather than wall time of a micro-operation.
 if(TARGET aecal::collect AND TARGET aecal::sim)
   add_executable(bench_collect bench_collect.cpp)
-  target_link_libraries(bench_collect PRIVATE aecal::collect aecal::sim fmt::fmt aecal_warnings)
+  target_link_libraries(bench_collect PRIVATE aecal::collect aecal::sim aecal::solve fmt::fmt
+    aecal_warnings)
 endif()
 # The same collection through the UR adapter and the serial AE adapter on the simulator's
 # servers (docs/benchmarks.md "Through the UR adapter"): stop and go against the sweep.

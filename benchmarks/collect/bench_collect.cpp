@@ -21,6 +21,8 @@
 #include "aecal/collect/journal.hpp"
 #include "aecal/core/forwarding_robot.hpp"
 #include "aecal/sim/world.hpp"
+#include "aecal/core/directivity.hpp"
+#include "aecal/solve/pipeline.hpp"
 
 namespace fs = std::filesystem;
 using namespace aecal;
@@ -38,6 +40,13 @@ struct RunStats {
   /// |y|, y the true elevational offset of the AE in the image of the recorded pose (the
   /// pose the observation holds, with X_true), and the mean of the signed y.
   double midplane_mean_mm = 0, midplane_max_mm = 0, midplane_signed_mm = 0;
+  /// The same against the y the solve's directivity correction gives the AE (docs/solvers.md
+  /// "Directivity correction"): what the solve's data are off the AE's true position.
+  double corrected_mean_mm = 0, corrected_max_mm = 0;
+  /// Mean square of the Cramer-Rao bound of each recorded profile's peak position [mm^2]:
+  /// 1 / sum_k (d lambda_k / d mu)^2 / (s^2 lambda_k) over its samples, lambda the simulator's
+  /// mean TC there (its true beam and directivity), s the counting noise scale.
+  double crlb_ms_mm2 = 0;
   double wall_s = 0;
   /// Simulated time per observation in approach moves, search moves, AE frames [s] (origin
   /// included, divided by the protocol observations), and moves / pose samples per observation.
@@ -155,6 +164,41 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   s.completed = rep.status == collect::Status::Completed;
   s.status = std::string(collect::toString(rep.status)) + ": " + rep.message;
+  {
+    Dataset d;
+    d.observations = collector.observations();
+    d.probe = opt.probe;
+    const CalibrationResult r = calibrate(d);
+    const auto dc = estimateDirectivityCorrection(d.observations, r.tool_T_image.linear());
+    for (std::size_t i = 0; i < signed_y.size(); ++i) {
+      const double e = std::abs(signed_y[i] - (dc ? dc->y_mm[i] : 0.0));
+      s.corrected_mean_mm += e / static_cast<double>(signed_y.size());
+      s.corrected_max_mm = std::max(s.corrected_max_mm, e);
+    }
+    const Eigen::Isometry3d X = world.trueToolTImage();
+    const double s2 = cfg.ae.tc_noise_scale * cfg.ae.tc_noise_scale;
+    int counted = 0;
+    for (const Observation& ob : d.observations) {
+      auto lambda = [&](double y_mm) {
+        Eigen::Isometry3d along = Eigen::Isometry3d::Identity();
+        along.translation().y() = y_mm;
+        return world.truthAt(ob.base_T_tool * X * along * X.inverse()).tc_expected;
+      };
+      double info = 0;
+      const double h = 1e-3;  // mm; lambda is smooth (Gaussian times a quadratic)
+      for (const TcSample& t : ob.tc_profile) {
+        const double l = lambda(t.y_mm);
+        if (!(l > 0)) continue;
+        const double dl = (lambda(t.y_mm - h) - lambda(t.y_mm + h)) / (2 * h);
+        info += dl * dl / (s2 * l);
+      }
+      if (info > 0) {
+        s.crlb_ms_mm2 += 1.0 / info;
+        ++counted;
+      }
+    }
+    if (counted > 0) s.crlb_ms_mm2 /= counted;
+  }
   s.observations = rep.recorded;
   s.sim_time_s = world.nowS() - t0;
   const auto costs = collector.costs();
@@ -240,6 +284,9 @@ int main(int argc, char** argv) {
           agg.worst = s.worst;
         }
         agg.midplane_max_mm = std::max(agg.midplane_max_mm, s.midplane_max_mm);
+        agg.corrected_mean_mm += s.corrected_mean_mm / seeds;
+        agg.crlb_ms_mm2 += s.crlb_ms_mm2 / seeds;
+        agg.corrected_max_mm = std::max(agg.corrected_max_mm, s.corrected_max_mm);
         agg.approach_move_s += s.approach_move_s / seeds;
         agg.search_move_s += s.search_move_s / seeds;
         agg.read_s += s.read_s / seeds;
@@ -251,8 +298,12 @@ int main(int argc, char** argv) {
           protocol.name, strategy, agg.approach_move_s, agg.approach_moves, agg.search_move_s,
           agg.read_s, agg.moving_read_s, agg.sweeps, agg.pose_samples));
       per_obs[k++] = agg.per_obs_s;
-      fmt::print(stderr, "{} {}: largest mid-plane error {:.3f} mm at seed {}, {}\n", protocol.name,
-                 strategy, agg.midplane_max_mm, worst_seed, agg.worst);
+      fmt::print(stderr,
+                 "{} {}: largest mid-plane error {:.3f} mm at seed {}, {}; against the solve's "
+                 "directivity correction mean {:.3f}, largest {:.3f} mm; Cramer-Rao bound of "
+                 "the recorded profiles' peak, rms {:.3f} mm\n",
+                 protocol.name, strategy, agg.midplane_max_mm, worst_seed, agg.worst,
+                 agg.corrected_mean_mm, agg.corrected_max_mm, std::sqrt(agg.crlb_ms_mm2));
       fmt::print(
           "| {} ({}) | {} | {:.2f} | {:.2f} | {:.1f} | {:.1f} | {:.3f} / {:.3f} | {:+.4f} | {}/{} "
           "|\n",

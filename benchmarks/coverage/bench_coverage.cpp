@@ -19,6 +19,8 @@
 // named axes across each set's observations (same distribution, no tie to the geometry);
 // AECAL_COVERAGE_FLAT_DIRECTIVITY=1 and AECAL_COVERAGE_TC_NOISE=<scale> change the simulated
 // AE of the collections (a flat directivity; the counting noise's scale).
+// AECAL_COVERAGE_NO_DIRECTIVITY_CORRECTION=1 solves the collections without the directivity
+// correction (docs/solvers.md "Directivity correction"): the whole shift counted as uncertainty.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -82,6 +84,7 @@ std::optional<Case> collected(const Protocol& protocol, const std::string& strat
       k.data.observations = c.observations();
       k.data.probe = opt.probe;
       k.data.truth = world.groundTruth();
+      if (std::getenv("AECAL_COVERAGE_NO_DIRECTIVITY_CORRECTION")) k.options.correct_directivity = false;
       out = std::move(k);
     }
   }

@@ -3,6 +3,6 @@
 # observability, gradient descent, RANSAC, metrics, the gate) are compiled here once instead of
 # in every file that includes their headers (docs/benchmarks.md "Build time").
 aecal_module(NAME core
-  SOURCES src/closed_form.cpp src/evaluation.cpp src/gate.cpp src/gradient_descent.cpp
+  SOURCES src/closed_form.cpp src/directivity.cpp src/evaluation.cpp src/gate.cpp src/gradient_descent.cpp
           src/metrics.cpp src/observability.cpp src/pose_source.cpp src/ransac.cpp
   PUBLIC_DEPS Eigen3::Eigen)

@@ -64,6 +64,16 @@ Stack stack(const std::vector<Observation>& obs, const Eigen::Isometry3d& X,
   return s;
 }
 
+/// The observations as the calibration's own data were solved: each AE moved off the image
+/// plane by the directivity shift the stored result corrected for (docs/solvers.md
+/// "Directivity correction"), else as recorded.
+std::vector<Observation> asCalibrated(const std::vector<Observation>& obs,
+                                      const CheckPrior& prior) {
+  if (!prior.directivity) return obs;
+  return withDirectivityCorrection(
+      obs, directivityShifts(*prior.directivity, obs, prior.tool_T_image.linear()));
+}
+
 double poissonLogPmf(double j, double mu) { return j * std::log(mu) - mu - std::lgamma(j + 1); }
 
 }  // namespace
@@ -98,6 +108,7 @@ CheckPrior checkPrior(const CalibrationResult& result, const Dataset* parent,
   p.P_base = result.P_base;
   p.scale = result.scale;
   p.probe = parent ? parent->probe : probe;
+  p.directivity = result.directivity;
   if (result.noise_model) {
     p.noise_model = *result.noise_model;
     if ((result.noise_model->used_mm.array() > 0).all()) p.sigma_mm = result.noise_model->used_mm;
@@ -212,8 +223,9 @@ double fQuantileUpper(double alpha, double k, double dof) {
   return 0.5 * (lo + hi);
 }
 
-CheckTest testObservations(const std::vector<Observation>& obs, const CheckPrior& prior,
+CheckTest testObservations(const std::vector<Observation>& observations, const CheckPrior& prior,
                            const CheckOptions& options) {
+  const std::vector<Observation> obs = asCalibrated(observations, prior);
   CheckTest t;
   t.observations = obs.size();
   t.dof = prior.noise_dof;
@@ -374,8 +386,10 @@ const char* toString(CheckVerdict v) {
   return "?";
 }
 
-CalibrationResult updateCalibration(const std::vector<Observation>& obs, const CheckPrior& prior,
-                                    const CheckOptions& options, const GateCriteria& gate) {
+CalibrationResult updateCalibration(const std::vector<Observation>& observations,
+                                    const CheckPrior& prior, const CheckOptions& options,
+                                    const GateCriteria& gate) {
+  const std::vector<Observation> obs = asCalibrated(observations, prior);
   // Prior: (xi, P) ~ N((0, P_old), Sigma + blockdiag(Q, 0)), xi the remount X_old^-1 X_new.
   Mat9 S = prior.covariance;
   for (int a = 0; a < 3; ++a) {
@@ -433,6 +447,7 @@ CalibrationResult updateCalibration(const std::vector<Observation>& obs, const C
     r.residuals_mm.push_back(
         (o.base_T_tool * (r.tool_T_image * scaledPoint(o, r.scale)) - r.P_base).norm());
   r.noise_model = prior.noise_model;
+  r.directivity = prior.directivity;  // the update's X holds the same correction
   r.gate = gate;
   return r;
 }

@@ -182,6 +182,13 @@ ojson resultToOrderedJson(const CalibrationResult& r) {
                         {"dof_per_axis", vec(n.dof)},
                         {"resolved", n.resolved}};
   }
+  if (r.directivity) {
+    const DirectivityModel& d = *r.directivity;
+    j["directivity_correction"] = {{"a_per_rad2", d.a},
+                                   {"a_sigma_per_rad2", d.a_sigma},
+                                   {"profiles", d.profiles},
+                                   {"base_R_axis_image", matrixRows(d.base_R_axis_image)}};
+  }
   if (r.scale_test && r.scale_test->tested) {
     const ScaleTestReport& st = *r.scale_test;
     j["scale_test"] = {{"scale", vec(st.scale)},
@@ -309,6 +316,24 @@ CalibrationResult resultFromCursor(const detail::JsonCursor& c) {
   }
   // A file without "gate" (written before the gate existed) is judged by the defaults.
   if (const auto v = c.optionalMember("gate")) r.gate = gateFromJson(*v);
+  if (const auto v = c.optionalMember("directivity_correction"); v && !v->isNull()) {
+    v->requireObject({"a_per_rad2", "a_sigma_per_rad2", "profiles", "base_R_axis_image"});
+    DirectivityModel d;
+    const detail::JsonCursor a = v->member("a_per_rad2");
+    d.a = a.finiteNumber();
+    if (!(d.a >= 0)) a.expected("a curvature >= 0 [1/rad^2]");
+    const detail::JsonCursor s = v->member("a_sigma_per_rad2");
+    d.a_sigma = s.finiteNumber();
+    if (!(d.a_sigma >= 0)) s.expected("a standard error >= 0 [1/rad^2]");
+    const detail::JsonCursor n = v->member("profiles");
+    d.profiles = n.integer();
+    if (d.profiles < 0) n.expected("a number of profiles >= 0");
+    const detail::JsonCursor m = v->member("base_R_axis_image");
+    d.base_R_axis_image = m.matrix<3, 3>();
+    if (const std::string why = detail::rotationProblem(d.base_R_axis_image); !why.empty())
+      m.fail(why);
+    r.directivity = d;
+  }
   return r;
 }
 

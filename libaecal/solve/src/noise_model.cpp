@@ -9,8 +9,6 @@
 #include <vector>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Geometry>
-#include <Eigen/SVD>
 
 #include "aecal/core/closed_form.hpp"
 #include "aecal/core/localisation.hpp"
@@ -147,75 +145,19 @@ std::string scaleMessage(ScaleTestReport& t, double alpha, const ProbeGeometry& 
          "the probe geometry) and re-collect, or re-solve with --scale";
 }
 
-namespace {
-
-/// Peak and width of a TC profile: weighted least squares of log TC = a + b s + c s^2 over
-/// the samples with TC >= kProfileFloorTc (weight TC, the inverse variance of log TC under
-/// counting noise). Below the floor the board's threshold censors the counts (the fast
-/// search's fast_fit_floor_tc, docs/collect.md). nullopt: fewer than 3 distinct positions,
-/// or no peak (c >= 0).
-constexpr double kProfileFloorTc = 10.0;
-struct ProfilePeak {
-  double mu_mm = 0, sigma_mm = 0, tc = 0;  ///< peak position, width [mm], peak TC [counts]
-};
-std::optional<ProfilePeak> profilePeak(const std::vector<TcSample>& profile) {
-  double wsum = 0, s0 = 0;
-  std::vector<const TcSample*> lit;
-  for (const TcSample& t : profile)
-    if (t.tc >= kProfileFloorTc) {
-      lit.push_back(&t);
-      wsum += t.tc;
-      s0 += t.tc * t.y_mm;
-    }
-  if (lit.size() < 3) return std::nullopt;
-  s0 /= wsum;
-  std::vector<double> pos;
-  for (const TcSample* t : lit) pos.push_back(t->y_mm);
-  std::sort(pos.begin(), pos.end());
-  int distinct = 1;
-  for (std::size_t i = 1; i < pos.size(); ++i) distinct += pos[i] - pos[i - 1] > 1e-3 ? 1 : 0;
-  if (distinct < 3) return std::nullopt;
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  for (const TcSample* t : lit) {
-    const double u = t->y_mm - s0;
-    const Eigen::Vector3d row(1.0, u, u * u);
-    A += t->tc * row * row.transpose();
-    b += t->tc * std::log(static_cast<double>(t->tc)) * row;
-  }
-  const Eigen::Vector3d x = A.ldlt().solve(b);
-  if (!(x(2) < 0) || !x.allFinite()) return std::nullopt;
-  const double u = -x(1) / (2.0 * x(2));
-  return ProfilePeak{s0 + u, std::sqrt(-1.0 / (2.0 * x(2))),
-                     std::exp(x(0) + x(1) * u + x(2) * u * u)};
-}
-
-}  // namespace
-
 std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observation>& obs,
                                                      const CalibrationResult& at,
                                                      const RefineOptions& ro,
-                                                     const Components& comp) {
+                                                     const Components& comp,
+                                                     const DirectivityCorrection* corrected) {
   if (!comp.H_inv || obs.empty()) return std::nullopt;
-  // Per observation: the fitted peak against the recorded pose, which is where the profile's
-  // positions are measured from (docs/formats.md), and the beam width there.
   const std::size_t n = obs.size();
-  std::vector<std::optional<ProfilePeak>> peak(n);
+  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
   std::vector<double> off, z;
   double sigma_sum = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::vector<TcSample>& prof = obs[i].tc_profile;
-    if (prof.empty()) continue;
-    peak[i] = profilePeak(prof);
     if (!peak[i]) continue;
-    // A fit far from the recorded pose is not this search's peak (a second lobe, too few
-    // samples on one flank): it says nothing about where the search recorded.
-    const double o = peak[i]->mu_mm;
-    if (!(std::abs(o) <= 2.0 * peak[i]->sigma_mm)) {
-      peak[i].reset();
-      continue;
-    }
-    off.push_back(o);
+    off.push_back(peak[i]->mu_mm);
     z.push_back(obs[i].p_image.z());
     sigma_sum += peak[i]->sigma_mm;
   }
@@ -255,27 +197,17 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   // The directivity pattern: tilt about image x relative to the collection's mean image
   // orientation (chordal mean), the beam width of the observation's own profile (else the
   // collection's mean), at its depth.
-  Eigen::Matrix3d Rsum = Eigen::Matrix3d::Zero();
-  std::vector<Eigen::Matrix3d> Ri(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    Ri[i] = obs[i].base_T_tool.linear() * at.tool_T_image.linear();
-    Rsum += Ri[i];
-  }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(Rsum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d Rbar = svd.matrixU() * svd.matrixV().transpose();
-  if (Rbar.determinant() < 0) {
-    Eigen::Matrix3d U = svd.matrixU();
-    U.col(2) *= -1;
-    Rbar = U * svd.matrixV().transpose();
-  }
+  const Eigen::Matrix3d R_image = at.tool_T_image.linear();
+  const Eigen::Matrix3d Rbar = meanImageRotation(obs, R_image);
+  std::vector<Eigen::Vector3d> tilt(n);
+  for (std::size_t i = 0; i < n; ++i) tilt[i] = imageTilt(obs[i], R_image, Rbar);
   const double sigma_mean = sigma_sum / md;
   // The AE's relative sensitivity at each observation: its fitted peak TC over the collection's
   // largest (the brightest observation faces the AE), at least the sensitivity at the cut-off.
   double tc_top = 0;
   for (const auto& p : peak)
     if (p) tc_top = std::max(tc_top, p->tc);
-  const double k_dir =
-      2.0 * (1.0 - kDirectivityAtCutoff) / (kDirectivityCutoffRad * kDirectivityCutoffRad);
+  const double k_dir = 2.0 * kPaperDirectivityA;
 
   // Each pattern: the elevational offsets a_i [mm] for sigma 1 of its parameter.
   std::vector<double> a_off(n, 0.0), a_slope(n, 0.0), a_dir(n, 0.0);
@@ -285,12 +217,19 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
     a_off[i] = out.offset_sigma_mm;
     a_slope[i] = out.slope_sigma * (obs[i].p_image.z() - zbar);
     const double sb = peak[i] ? peak[i]->sigma_mm : sigma_mean;
-    const double rel =
-        peak[i] && tc_top > 0 ? std::clamp(peak[i]->tc / tc_top, kDirectivityAtCutoff, 1.0) : 1.0;
-    const double kappa = k_dir * sb * sb / (zi * rel);
-    const Eigen::AngleAxisd d(Rbar.transpose() * Ri[i]);
-    const double tilt = (d.angle() * d.axis()).x();
-    a_dir[i] = kappa * tilt;
+    double kappa = 0;  // the pattern's size for a 1 rad tilt about image x [mm/rad]
+    if (corrected && peak[i]) {
+      // Corrected: what is left is the error of the fitted a, shared by every observation.
+      const double S = std::max(kDirectivityAtCutoff,
+                                1.0 - corrected->model.a * tilt[i].head<2>().squaredNorm());
+      kappa = 2.0 * corrected->model.a_sigma * sb * sb / (zi * S);
+    } else {
+      const double rel = peak[i] && tc_top > 0
+                             ? std::clamp(peak[i]->tc / tc_top, kDirectivityAtCutoff, 1.0)
+                             : 1.0;
+      kappa = k_dir * sb * sb / (zi * rel);
+    }
+    a_dir[i] = kappa * tilt[i].x();
     coupling_sum += kappa;
   }
   out.coupling_mm = coupling_sum / static_cast<double>(n);
@@ -311,7 +250,8 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   out.text = "; plus the mid-plane systematic of the TC-peak search (" + std::to_string(m) +
              " profiles): shared elevational offset " + fixed(out.offset_mm, 3) + " mm (sigma " +
              fixed(out.offset_sigma_mm, 3) + "), its depth slope " + fixed(out.slope, 4) +
-             " mm/mm (sigma " + fixed(out.slope_sigma, 4) + "), directivity coupling " +
+             " mm/mm (sigma " + fixed(out.slope_sigma, 4) + "), " +
+             (corrected ? "the directivity correction's uncertainty " : "directivity coupling ") +
              fixed(out.coupling_mm, 3) + " mm/rad (docs/solvers.md \"Mid-plane systematic\")";
   return out;
 }

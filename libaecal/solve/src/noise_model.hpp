@@ -13,6 +13,7 @@
 #include "aecal/core/probe.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/core/uncertainty.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/solve/refine.hpp"
 
 namespace aecal::detail {
@@ -105,9 +106,12 @@ struct Components {
 ///  - an offset growing with depth, both of the size the TC profiles themselves show (the
 ///    fitted peak of each recorded profile against where its search stopped: the mean and the
 ///    depth slope over the collection, each with its standard error);
-///  - the AE's directivity moving the TC peak off the geometric mid-plane, by
-///    2 (1 - kDirectivityAtCutoff) sigma_b^2 theta / (kDirectivityCutoffRad^2 z) for a probe
-///    tilted by theta about image x (sigma_b the beam width fitted to the profile).
+///  - the AE's directivity moving the TC peak off the geometric mid-plane: with `corrected`
+///    (the observations' y already moved by it), the correction's own uncertainty, its
+///    pattern times a_sigma / a; without, the whole shift of an AE with the paper's
+///    directivity, 2 (1 - kDirectivityAtCutoff) sigma_b^2 theta / (kDirectivityCutoffRad^2 z)
+///    for a probe tilted by theta about image x (sigma_b the beam width fitted to the
+///    profile).
 /// Each pattern a moves the parameters by H^-1 J^T W a; the covariance adds sigma^2 of that
 /// outer product. nullopt with fewer than 3 usable profiles (then the data did not come from a
 /// search, or it recorded too little).
@@ -120,15 +124,11 @@ struct MidPlaneSystematic {
   std::string text;        ///< one clause for the noise-model line
 };
 
-/// AE directivity assumed for the mid-plane systematic: the paper's ~40 deg cut-off and the
-/// sensitivity just inside it (docs/simulator.md, `ae.directivity_at_cutoff`).
-constexpr double kDirectivityCutoffRad = 40.0 * 3.14159265358979323846 / 180.0;
-constexpr double kDirectivityAtCutoff = 0.3;
-
 std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observation>& obs,
                                                      const CalibrationResult& at,
                                                      const RefineOptions& ro,
-                                                     const Components& comp);
+                                                     const Components& comp,
+                                                     const DirectivityCorrection* corrected);
 
 /// Water temperature [C] whose speed of sound (Marczak 1997) is `sos`, if within 0..74 C
 /// (where the formula rises monotonically).

@@ -14,6 +14,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "aecal/core/closed_form.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
 #include "aecal/core/observability.hpp"
@@ -151,7 +152,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
       route += " -> RANSAC (" + why + "; " + rr.summary.termination + ", all observations kept)";
     }
   }
-  const std::vector<Observation> work = inliers.size() == obs.size() ? obs : detail::subset(obs, inliers);
+  std::vector<Observation> work = inliers.size() == obs.size() ? obs : detail::subset(obs, inliers);
   const bool estimate_noise = wantEstimate(work.size());
   if (estimate_noise) ro.compute_covariance = false;  // the sandwich below replaces it
 
@@ -173,6 +174,32 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
                detail::formatNumber(alt.summary.final_cost) + ")";
     }
   }
+
+  // The AE's directivity puts a searched observation's TC peak off the geometric mid-plane by
+  // a shift its profile and the collection's peak TCs predict: corrected, then re-solved warm
+  // (docs/solvers.md "Directivity correction"). `residual_obs` are what the residuals and
+  // the rejected list are of: obs, corrected where the correction applies.
+  std::vector<Observation> corrected_obs;
+  std::optional<DirectivityCorrection> directivity;
+  if (o.correct_directivity && best.summary.converged) {
+    directivity = estimateDirectivityCorrection(work, best.tool_T_image.linear());
+    if (directivity) {
+      std::vector<Observation> moved = withDirectivityCorrection(work, *directivity);
+      CalibrationResult again = refine(moved, best, ro);
+      stages.push_back(again.summary);
+      if (again.summary.converged) {
+        best = std::move(again);
+        work = std::move(moved);
+        corrected_obs = obs;
+        for (std::size_t j = 0; j < work.size(); ++j) corrected_obs[inliers[j]] = work[j];
+        route += " -> " + directivity->text + " -> refinement";
+      } else {
+        directivity.reset();
+        route += " -> directivity correction dropped (its refinement did not converge)";
+      }
+    }
+  }
+  const std::vector<Observation>& residual_obs = directivity ? corrected_obs : obs;
 
   // Noise model and scale test at the refined solution.
   NoiseModelReport nm;
@@ -253,7 +280,8 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
       if (auto C = comp.covariance(ratio)) {
         // Errors shared by a searched collection leave no residual: added as consider
         // parameters (docs/solvers.md "Mid-plane systematic").
-        if (const auto sys = midPlaneSystematic(work, best, ro, comp)) {
+        if (const auto sys =
+                midPlaneSystematic(work, best, ro, comp, directivity ? &*directivity : nullptr)) {
           *C += sys->covariance;
           nm.reason += sys->text;
         }
@@ -295,7 +323,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   CalibrationResult out = best;
   out.observability = cf.observability;
   out.stages = stages;
-  fillResidualsAll(obs, out);
+  fillResidualsAll(residual_obs, out);
   out.rejected.clear();
   for (std::size_t i = 0, j = 0; i < obs.size(); ++i) {
     if (j < inliers.size() && inliers[j] == i) {
@@ -306,6 +334,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   }
   nm.weights_mm = ro.sigma.vector();
   out.noise_model = nm;
+  if (directivity) out.directivity = directivity->model;
   out.scale_test = scale_test;
   SolverSummary& s = out.summary;
   const SolverSummary ceres_summary = best.summary;

@@ -67,6 +67,7 @@ PipelineOptions toPipelineOptions(const SolveOptions& a) {
   requireOneOf("--outliers", a.outliers, {"auto", "ransac", "keep"});
   requireOneOf("--init", a.init, {"identity", "closed-form", "given"});
   requireOneOf("--noise", a.noise, {"auto", "estimated", "stated"});
+  requireOneOf("--directivity", a.directivity, {"correct", "consider"});
   if (!(a.robust_scale > 0)) {
     throw InvalidArgument("--robust-scale " + std::to_string(a.robust_scale) +
                           ": must be a positive number of sigmas (default 3)");
@@ -92,6 +93,7 @@ PipelineOptions toPipelineOptions(const SolveOptions& a) {
   if (a.outliers == "keep") o.outliers = OutlierPolicy::Never;
   o.ransac.seed = a.seed;
   o.noise = *noiseModeFromString(a.noise);
+  o.correct_directivity = a.directivity == "correct";
   o.gate = a.gate;
   if (a.init == "identity") {
     o.init = InitKind::Identity;

@@ -49,6 +49,12 @@ CalibrationResult fullResult() {
   // half of this bound, so the corners alone decide the verdict below.
   r.gate.max_rotation_sigma_deg = 60.0 + 1.0 / 3.0;
   r.gate.max_scale_ratio = 12.0;
+  DirectivityModel d;
+  d.a = 1.0 / 0.7;
+  d.a_sigma = 1.0 / 30.0;
+  d.profiles = 40;
+  d.base_R_axis_image = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, -2, 0.5).normalized()).matrix();
+  r.directivity = d;
   return r;
 }
 
@@ -100,6 +106,13 @@ void requireSame(const CalibrationResult& a, const CalibrationResult& b) {
   REQUIRE(sameBits(a.gate.max_corner_sigma_mm, b.gate.max_corner_sigma_mm));
   REQUIRE(sameBits(a.gate.max_rotation_sigma_deg, b.gate.max_rotation_sigma_deg));
   REQUIRE(sameBits(a.gate.max_scale_ratio, b.gate.max_scale_ratio));
+  REQUIRE(a.directivity.has_value() == b.directivity.has_value());
+  if (a.directivity) {
+    REQUIRE(sameBits(a.directivity->a, b.directivity->a));
+    REQUIRE(sameBits(a.directivity->a_sigma, b.directivity->a_sigma));
+    REQUIRE(a.directivity->profiles == b.directivity->profiles);
+    REQUIRE(a.directivity->base_R_axis_image == b.directivity->base_R_axis_image);
+  }
 }
 
 /// The 1-based line `n` of `text`.
@@ -256,6 +269,12 @@ TEST_CASE("result: validation errors name the JSON pointer and the line", "[io][
        "max_corner_sigma_mm", ""},
       {"unknown gate key", [](json& j) { j["gate"]["max_sigma"] = 1; }, "/gate/max_sigma",
        "unknown key", "\"max_sigma\""},
+      {"negative directivity curvature",
+       [](json& j) { j["directivity_correction"]["a_per_rad2"] = -1.0; },
+       "/directivity_correction/a_per_rad2", ">= 0", "\"a_per_rad2\""},
+      {"directivity reference not a rotation",
+       [](json& j) { j["directivity_correction"]["base_R_axis_image"][0][0] = 2.0; },
+       "/directivity_correction/base_R_axis_image", "orthonormal", ""},
   };
   for (const Case& c : cases) {
     INFO(c.what);

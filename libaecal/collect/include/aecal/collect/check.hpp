@@ -37,6 +37,7 @@
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/session.hpp"
 #include "aecal/core/dataset.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/gate.hpp"
 #include "aecal/core/protocol.hpp"
 #include "aecal/core/result.hpp"
@@ -67,6 +68,10 @@ struct CheckPrior {
   NoiseModelReport noise_model;  ///< the parent's, carried into an update
   /// The probe whose image corners measure a remount (the parent data set's, else the default).
   ProbeGeometry probe;
+  /// The AE directivity the stored result corrected its data for (CalibrationResult::
+  /// directivity): the check's own observations are corrected with it, so that they are
+  /// compared with X as its data were. Absent: they are compared as recorded.
+  std::optional<DirectivityModel> directivity;
 };
 
 /// The dof used for stated (known) sigmas: F(k, 1000) is within 1 % of chi-square(k) / k at the

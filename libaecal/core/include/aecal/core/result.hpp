@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/pose_source.hpp"
 
 namespace aecal {
@@ -156,6 +157,10 @@ struct CalibrationResult {
   std::optional<NoiseModelReport> noise_model;
   /// The test of the scales against 1 (set by calibrate() when it did not estimate them).
   std::optional<ScaleTestReport> scale_test;
+  /// The AE directivity calibrate() corrected the data for (docs/solvers.md "Directivity
+  /// correction"); X holds the correction, so a check corrects its own observations with it.
+  /// Absent: the data were solved as recorded.
+  std::optional<DirectivityModel> directivity;
 };
 
 }  // namespace aecal

@@ -108,6 +108,11 @@ struct PipelineOptions {
   /// them, and estimates them when the test rejects 1 at this level (docs/solvers.md).
   bool test_scale = true;
   double scale_test_alpha = 1e-3;
+  /// The auto solver estimates the AE's directivity from the TC profiles of a searched
+  /// collection and moves each observation's AE off the image plane by the shift it gives
+  /// the TC peak, then re-solves (docs/solvers.md "Directivity correction"); false keeps
+  /// y = 0 and counts the whole shift as uncertainty.
+  bool correct_directivity = true;
   /// RANSAC stage; its sigma, threshold and estimate_scale are set from this struct.
   RansacOptions ransac;
   GdOptions gd;  ///< GradientDescent stage

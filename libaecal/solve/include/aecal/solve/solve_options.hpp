@@ -29,6 +29,10 @@ struct SolveOptions {
   std::string frame = "image";       ///< image | base
   std::string outliers = "auto";     ///< auto | ransac | keep
   std::string noise = "auto";        ///< auto | estimated | stated (docs/solvers.md "Noise model")
+  /// --directivity: correct (the AE's directivity shift estimated and corrected) | consider
+  /// (the data as recorded, the whole shift counted as uncertainty); docs/solvers.md
+  /// "Directivity correction".
+  std::string directivity = "correct";
   std::optional<NoiseSigmas> sigma;  ///< --sigma; unset: the library default
   /// --init: "identity", "closed-form", or "given" with init_tool_T_image (the CLI reads a
   /// result file's X into it).

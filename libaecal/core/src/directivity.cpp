@@ -1,0 +1,206 @@
+// The AE's directivity from a searched collection's TC profiles (docs/solvers.md
+// "Directivity correction").
+#include "aecal/core/directivity.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+namespace aecal {
+
+namespace {
+
+std::string fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+}  // namespace
+
+std::optional<TcProfilePeak> fitTcProfile(const std::vector<TcSample>& profile) {
+  double wsum = 0, s0 = 0;
+  std::vector<const TcSample*> lit;
+  for (const TcSample& t : profile)
+    if (t.tc >= kProfileFloorTc) {
+      lit.push_back(&t);
+      wsum += t.tc;
+      s0 += t.tc * t.y_mm;
+    }
+  if (lit.size() < 3) return std::nullopt;
+  s0 /= wsum;
+  std::vector<double> pos;
+  for (const TcSample* t : lit) pos.push_back(t->y_mm);
+  std::sort(pos.begin(), pos.end());
+  int distinct = 1;
+  for (std::size_t i = 1; i < pos.size(); ++i) distinct += pos[i] - pos[i - 1] > 1e-3 ? 1 : 0;
+  if (distinct < 3) return std::nullopt;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const TcSample* t : lit) {
+    const double u = t->y_mm - s0;
+    const Eigen::Vector3d row(1.0, u, u * u);
+    A += t->tc * row * row.transpose();
+    b += t->tc * std::log(static_cast<double>(t->tc)) * row;
+  }
+  const Eigen::Vector3d x = A.ldlt().solve(b);
+  if (!(x(2) < 0) || !x.allFinite()) return std::nullopt;
+  const double u = -x(1) / (2.0 * x(2));
+  return TcProfilePeak{s0 + u, std::sqrt(-1.0 / (2.0 * x(2))),
+                       std::exp(x(0) + x(1) * u + x(2) * u * u)};
+}
+
+std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<Observation>& obs) {
+  std::vector<std::optional<TcProfilePeak>> peak(obs.size());
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (obs[i].tc_profile.empty()) continue;
+    peak[i] = fitTcProfile(obs[i].tc_profile);
+    if (peak[i] && !(std::abs(peak[i]->mu_mm) <= 2.0 * peak[i]->sigma_mm)) peak[i].reset();
+  }
+  return peak;
+}
+
+Eigen::Matrix3d meanImageRotation(const std::vector<Observation>& obs,
+                                  const Eigen::Matrix3d& tool_R_image) {
+  Eigen::Matrix3d Rsum = Eigen::Matrix3d::Zero();
+  for (const Observation& ob : obs) Rsum += ob.base_T_tool.linear() * tool_R_image;
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(Rsum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d Rbar = svd.matrixU() * svd.matrixV().transpose();
+  if (Rbar.determinant() < 0) {
+    Eigen::Matrix3d U = svd.matrixU();
+    U.col(2) *= -1;
+    Rbar = U * svd.matrixV().transpose();
+  }
+  return Rbar;
+}
+
+Eigen::Vector3d imageTilt(const Observation& ob, const Eigen::Matrix3d& tool_R_image,
+                          const Eigen::Matrix3d& base_R_reference_image) {
+  const Eigen::AngleAxisd d(base_R_reference_image.transpose() * ob.base_T_tool.linear() *
+                            tool_R_image);
+  return d.angle() * d.axis();
+}
+
+namespace {
+
+/// a and the axis offset (theta0_x, theta0_y) from the least-squares coefficients of
+/// peak = b0 + bx theta_x + by theta_y + b2 theta^2, which is c (1 - a |theta - theta0|^2):
+/// c a = -b2, theta0 = -(bx, by) / (2 b2), c = b0 - b2 |theta0|^2.
+Eigen::Vector3d curvatureAndAxis(const Eigen::Vector4d& b) {
+  const Eigen::Vector2d theta0 = -b.segment<2>(1) / (2.0 * b(3));
+  const double c = b(0) - b(3) * theta0.squaredNorm();
+  return Eigen::Vector3d(-b(3) / c, theta0.x(), theta0.y());
+}
+
+}  // namespace
+
+std::optional<DirectivityModel> estimateDirectivity(const std::vector<Observation>& obs,
+                                                    const Eigen::Matrix3d& tool_R_image) {
+  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
+  const Eigen::Matrix3d R_mean = meanImageRotation(obs, tool_R_image);
+  // peak = b0 + bx theta_x + by theta_y + b2 theta^2 by least squares over the usable profiles,
+  // theta the beam's tilt from the mean image orientation: the AE's axis need not be the
+  // collection's mean beam direction (an adaptive protocol's poses are not symmetric about it).
+  Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d Atb = Eigen::Vector4d::Zero();
+  std::vector<Eigen::Vector4d> rows(obs.size(), Eigen::Vector4d::Zero());
+  int m = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (!peak[i]) continue;
+    const Eigen::Vector3d t = imageTilt(obs[i], tool_R_image, R_mean);
+    rows[i] = Eigen::Vector4d(1.0, t.x(), t.y(), t.head<2>().squaredNorm());
+    AtA += rows[i] * rows[i].transpose();
+    Atb += peak[i]->tc * rows[i];
+    ++m;
+  }
+  if (m < kDirectivityMinProfiles) return std::nullopt;
+  // The tilts must spread: the variance of theta^2 over the profiles at least ((5 deg)^2)^2,
+  // and the design must determine all four coefficients.
+  const double mean_t2 = AtA(0, 3) / m;
+  const double spread = AtA(3, 3) / m - mean_t2 * mean_t2;
+  const double min_spread = std::pow(5.0 * 3.14159265358979323846 / 180.0, 4);
+  const Eigen::FullPivLU<Eigen::Matrix4d> lu(AtA);
+  if (!(spread >= min_spread) || lu.rank() < 4) return std::nullopt;
+  const Eigen::Matrix4d AtA_inv = lu.inverse();
+  const Eigen::Vector4d beta = AtA_inv * Atb;
+  if (!(beta(3) < 0)) return std::nullopt;  // no peak towards an axis
+  double ss = 0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (!peak[i]) continue;
+    const double r = peak[i]->tc - rows[i].dot(beta);
+    ss += r * r;
+  }
+  const Eigen::Matrix4d cov = AtA_inv * (ss / std::max(1, m - 4));
+  const Eigen::Vector3d est = curvatureAndAxis(beta);
+  if (!std::isfinite(est(0)) || !(est(0) > 0)) return std::nullopt;
+  // Delta method: the gradient of a(beta) by central differences, steps a millionth of each
+  // coefficient's standard error (a is smooth there: c > 0, b2 < 0).
+  Eigen::Vector4d g = Eigen::Vector4d::Zero();
+  for (int k = 0; k < 4; ++k) {
+    const double h = 1e-6 * std::max(std::sqrt(cov(k, k)), 1e-12 * std::abs(beta(k)) + 1e-300);
+    Eigen::Vector4d up = beta, dn = beta;
+    up(k) += h;
+    dn(k) -= h;
+    g(k) = (curvatureAndAxis(up)(0) - curvatureAndAxis(dn)(0)) / (2.0 * h);
+  }
+  DirectivityModel out;
+  out.profiles = m;
+  out.a = est(0);
+  out.a_sigma = std::sqrt(std::max(0.0, g.dot(cov * g)));
+  if (!(out.a > 2.0 * out.a_sigma)) return std::nullopt;
+  // The axis: the mean image orientation turned by theta0 about its own x and y.
+  const Eigen::Vector3d theta0(est(1), est(2), 0.0);
+  out.base_R_axis_image =
+      R_mean * (theta0.norm() > 0 ? Eigen::AngleAxisd(theta0.norm(), theta0.normalized()).matrix()
+                                  : Eigen::Matrix3d::Identity());
+  return out;
+}
+
+DirectivityCorrection directivityShifts(const DirectivityModel& model,
+                                        const std::vector<Observation>& obs,
+                                        const Eigen::Matrix3d& tool_R_image) {
+  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
+  DirectivityCorrection out;
+  out.model = model;
+  out.y_mm.assign(obs.size(), 0.0);
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    if (!peak[i]) continue;
+    const Eigen::Vector3d tilt = imageTilt(obs[i], tool_R_image, model.base_R_axis_image);
+    const double z = std::max(1.0, obs[i].p_image.z());
+    const double S = std::max(kDirectivityAtCutoff, 1.0 - model.a * tilt.head<2>().squaredNorm());
+    const double sb = peak[i]->sigma_mm;
+    out.y_mm[i] = 2.0 * model.a * sb * sb * tilt.x() / (z * S);
+    out.largest_mm = std::max(out.largest_mm, std::abs(out.y_mm[i]));
+  }
+  out.text = "directivity correction (S = 1 - a theta^2, a = " + fixed(model.a, 2) +
+             " /rad^2, " +
+             (model.profiles > 0
+                  ? "sigma " + fixed(model.a_sigma, 2) + ", from " +
+                        std::to_string(model.profiles) + " peak TCs"
+                  : std::string("the paper's directivity, assumed")) +
+             "; AE moved off the image plane by up to " + fixed(out.largest_mm, 3) + " mm)";
+  return out;
+}
+
+std::optional<DirectivityCorrection> estimateDirectivityCorrection(
+    const std::vector<Observation>& obs, const Eigen::Matrix3d& tool_R_image) {
+  const std::optional<DirectivityModel> model = estimateDirectivity(obs, tool_R_image);
+  if (!model) return std::nullopt;
+  DirectivityCorrection out = directivityShifts(*model, obs, tool_R_image);
+  if (out.largest_mm < kDirectivityMinShiftMm) return std::nullopt;
+  return out;
+}
+
+std::vector<Observation> withDirectivityCorrection(std::vector<Observation> obs,
+                                                   const DirectivityCorrection& correction) {
+  for (std::size_t i = 0; i < obs.size() && i < correction.y_mm.size(); ++i)
+    obs[i].p_image.y() = correction.y_mm[i];
+  return obs;
+}
+
+}  // namespace aecal
