@@ -2,6 +2,7 @@
 # reports simulated time and search costs rather than wall time of a micro-operation.
 if(TARGET aecal::collect AND TARGET aecal::sim)
   add_executable(bench_collect bench_collect.cpp)
+  target_include_directories(bench_collect PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(bench_collect PRIVATE aecal::collect aecal::sim fmt::fmt aecal_warnings)
 endif()
 # The same collection through the UR adapter and the serial AE adapter on the simulator's

@@ -21,6 +21,7 @@
 #include "aecal/collect/journal.hpp"
 #include "aecal/core/forwarding_robot.hpp"
 #include "aecal/sim/world.hpp"
+#include "aecal_test/sim_collect.hpp"
 
 namespace fs = std::filesystem;
 using namespace aecal;
@@ -116,25 +117,20 @@ class MeteredAe final : public AeSensor {
 
 RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uint64_t seed,
                  const fs::path& dir) {
-  sim::SimConfig cfg;
-  cfg.seed = seed;
-  sim::World world(cfg);
-  collect::CollectOptions opt;
-  opt.strategy = strategy;
-  opt.applyStrategyPreset();
+  sim::World world(aecal::test::seededSimConfig(seed));
+  // As `aecal collect` does: the strategy's preset, the probe with the SOS from the water.
+  collect::CollectOptions opt = aecal::test::optionsFor(world, strategy);
   // Measurement switches for docs/benchmarks.md's step-by-step table (defaults: off).
   if (std::getenv("AECAL_BENCH_NO_SWEEP")) opt.search.fast_sweep = false;
   if (const char* sd = std::getenv("AECAL_BENCH_SWEEP_SD"))
     opt.search.fast_sweep_sd_mm = std::atof(sd);
   if (std::getenv("AECAL_BENCH_GREEDY_ORDER")) opt.shortest_tour = false;
   if (std::getenv("AECAL_BENCH_NO_BLEND")) opt.blend_approach = false;
-  opt.probe = world.localisingProbe();  // as `aecal collect` does: SOS from the water
-  const fs::path journal_path =
-      dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
-  fs::remove(journal_path);
+  const aecal::benchmarks::RunJournal journal_file(
+      dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed));
   const auto wall0 = std::chrono::steady_clock::now();
   collect::JournalWriter journal = collect::JournalWriter::create(
-      journal_path, protocol, world.teach(), opt.probe, strategy, {});
+      journal_file.path, protocol, world.teach(), opt.probe, strategy, {});
   Meter meter{world};
   MeteredRobot robot(meter);
   MeteredAe ae(meter);
@@ -198,16 +194,13 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
                  costs[i].fitted_sigma_mm, prof);
     }
   }
-  fs::remove(journal_path);
   return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const aecal::benchmarks::SeedArgs args = aecal::benchmarks::parseSeedArgs(argc, argv, 5);
-  const int seeds = args.seeds;
-  const fs::path dir = args.journal_dir;
+  const auto [seeds, dir] = aecal::benchmarks::parseSeedArgs(argc, argv, 5);
   fmt::print(
       "Collection on the simulator (default SimConfig), {} seeds per row; times are "
       "simulated seconds per protocol observation (approach + search + record).\n\n",

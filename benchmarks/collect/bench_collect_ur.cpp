@@ -21,6 +21,7 @@
 
 #include <fmt/core.h>
 
+#include "../seed_args.hpp"
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
 #include "aecal/core/forwarding_robot.hpp"
@@ -64,9 +65,13 @@ struct RunStats {
   std::string status;
   double per_obs_s = 0, moves = 0, reads = 0, mean_mm = 0, max_mm = 0, signed_mm = 0, wall_s = 0;
 };
+/// The fields a row gives as the mean over its seeds (max_mm is the largest).
+constexpr double RunStats::*kMeanOverSeeds[] = {&RunStats::per_obs_s, &RunStats::moves,
+                                                &RunStats::reads,     &RunStats::mean_mm,
+                                                &RunStats::signed_mm, &RunStats::wall_s};
 
 RunStats runOnce(Mode mode, std::uint64_t seed, double time_scale, const Protocol& protocol,
-                 const fs::path& journal) {
+                 const fs::path& journal_path) {
   sim::SimConfig cfg;
   cfg.seed = seed;
   sim_servers::SimControllerOptions co;
@@ -108,9 +113,9 @@ RunStats runOnce(Mode mode, std::uint64_t seed, double time_scale, const Protoco
     opt.probe = controller.world().localisingProbe();
     teach = controller.world().teach();
   }
-  fs::remove(journal);
+  const aecal::benchmarks::RunJournal journal(journal_path);
   collect::JournalWriter jw =
-      collect::JournalWriter::create(journal, protocol, teach, opt.probe, opt.strategy, {});
+      collect::JournalWriter::create(journal.path, protocol, teach, opt.probe, opt.strategy, {});
   collect::Collector c(robot, ae, clock, protocol, teach, opt, jw);
   const auto wall0 = std::chrono::steady_clock::now();
   const collect::CollectReport rep = c.run();
@@ -134,7 +139,6 @@ RunStats runOnce(Mode mode, std::uint64_t seed, double time_scale, const Protoco
     s.signed_mm += y / static_cast<double>(obs.size());
     s.max_mm = std::max(s.max_mm, std::abs(y));
   }
-  fs::remove(journal);
   return s;
 }
 
@@ -169,12 +173,7 @@ int main(int argc, char** argv) {
                                  journal);
       if (!s.completed) fmt::print(stderr, "{} seed {}: {}\n", modeName(mode), seed, s.status);
       completed += s.completed ? 1 : 0;
-      agg.per_obs_s += s.per_obs_s / seeds;
-      agg.moves += s.moves / seeds;
-      agg.reads += s.reads / seeds;
-      agg.mean_mm += s.mean_mm / seeds;
-      agg.signed_mm += s.signed_mm / seeds;
-      agg.wall_s += s.wall_s / seeds;
+      for (double RunStats::*mean : kMeanOverSeeds) agg.*mean += s.*mean / seeds;
       agg.max_mm = std::max(agg.max_mm, s.max_mm);
     }
     fmt::print("| {} | {:.2f} | {:.1f} | {:.1f} | {:.3f} / {:.3f} | {:+.3f} | {}/{} | {:.1f} |\n",

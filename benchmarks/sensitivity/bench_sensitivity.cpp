@@ -23,6 +23,7 @@
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
 #include "aecal/sim/world.hpp"
+#include "aecal_test/sim_collect.hpp"
 
 namespace fs = std::filesystem;
 using namespace aecal;
@@ -60,25 +61,19 @@ class CountingAe final : public AeSensor {
 
 RunStats runOnce(const Protocol& protocol, const std::string& strategy, const std::string& mode,
                  std::uint64_t seed, const fs::path& dir) {
-  sim::SimConfig cfg;
-  cfg.seed = seed;
-  sim::World world(cfg);
-  collect::CollectOptions opt;
-  opt.strategy = strategy;
-  opt.applyStrategyPreset();
-  opt.probe = world.localisingProbe();
+  sim::World world(aecal::test::seededSimConfig(seed));
+  collect::CollectOptions opt = aecal::test::optionsFor(world, strategy);
   const double max_level = world.ae().sensitivityRange().max;
   if (mode == "auto") opt.ae_sensitivity = collect::parseSensitivityMode("auto");
   if (mode == "max")
     opt.ae_sensitivity = collect::parseSensitivityMode(fmt::format("fixed:{}", max_level));
-  const fs::path path =
-      dir / fmt::format("bench-sens-{}-{}-{}-{}.jsonl", protocol.name, strategy, mode, seed);
-  fs::remove(path);
+  const aecal::benchmarks::RunJournal journal_file(
+      dir / fmt::format("bench-sens-{}-{}-{}-{}.jsonl", protocol.name, strategy, mode, seed));
   CountingAe ae(world.ae());
   RunStats s;
   {
-    collect::JournalWriter journal =
-        collect::JournalWriter::create(path, protocol, world.teach(), opt.probe, strategy, {});
+    collect::JournalWriter journal = collect::JournalWriter::create(
+        journal_file.path, protocol, world.teach(), opt.probe, strategy, {});
     collect::Collector c(world.robot(), ae, world.clock(), protocol, world.teach(), opt, journal);
     const double t0 = world.nowS();
     collect::CollectReport rep = c.run();
@@ -108,16 +103,13 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, const st
     s.changes = ae.changes;
     s.recorded = static_cast<int>(obs.size());
   }
-  fs::remove(path);
   return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const aecal::benchmarks::SeedArgs args = aecal::benchmarks::parseSeedArgs(argc, argv, 3);
-  const int seeds = args.seeds;
-  const fs::path dir = args.journal_dir;
+  const auto [seeds, dir] = aecal::benchmarks::parseSeedArgs(argc, argv, 3);
   fmt::print(
       "AE sensitivity on the simulator (default SimConfig: nominal 10, range 0-20), {} seeds per "
       "row; s/obs is simulated machine time per recorded observation (origin and failed "

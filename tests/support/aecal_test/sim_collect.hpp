@@ -2,8 +2,8 @@
 /// \file
 /// Collections on the simulated world, set up as `aecal collect --sim` does: the simulated
 /// user's teach, and the probe with the speed of sound of the simulated water (shared by the
-/// collect, adaptive, manual and live-view tests). Include only in tests that link aecal::sim
-/// and aecal::collect.
+/// collect, adaptive, manual and live-view tests and the collection benchmarks). Include only
+/// where aecal::sim and aecal::collect are linked.
 
 #include <cstdint>
 #include <string>
