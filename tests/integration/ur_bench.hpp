@@ -53,6 +53,36 @@ struct UrBench {
   sim_servers::UrServers servers;
 };
 
+/// A UrRobot on a fresh UrBench, and the pose its arm is at when connected: the fixture of the
+/// tests that drive the arm (TEST_CASE_METHOD(UrBenchRobot, ...)).
+struct UrBenchRobot {
+  UrBench bench;
+  ur::UrRobot robot{bench.robotOptions()};
+  const Eigen::Isometry3d start = robot.pose();
+};
+
+/// A controller in local control (it ignores every program, as a real e-Series in local mode
+/// does) and a UrRobot on it that gives a program 0.5 s to start, not its default: the fixture
+/// of the tests that the refusal is an error, and a quick one.
+struct LocalControlUr {
+  LocalControlUr() : bench(controllerOptions()), robot(robotOptions(bench)) {}
+
+  UrBench bench;
+  ur::UrRobot robot;
+
+ private:
+  static sim_servers::SimControllerOptions controllerOptions() {
+    sim_servers::SimControllerOptions o = UrBench::defaultControllerOptions();
+    o.remote_control = false;
+    return o;
+  }
+  static ur::UrRobotOptions robotOptions(const UrBench& b) {
+    ur::UrRobotOptions o = b.robotOptions();
+    o.program_start_timeout_s = 0.5;
+    return o;
+  }
+};
+
 inline double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }

@@ -22,14 +22,12 @@ using test::secondsSince;
 using test::shifted;
 using test::UrBench;
 
-TEST_CASE("moveTo reaches the target and completes after the motion, not before") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "moveTo reaches the target and completes after the motion, not before") {
   CHECK(robot.state() == RobotState::Ready);
   CHECK(robot.isInRemoteControl());
   CHECK(robot.dashboard().robotMode() == ur::rtde::robot_mode::kRunning);
 
-  const Eigen::Isometry3d start = robot.pose();
   CHECK((start.translation() - bench.truePose().translation()).norm() < 0.5);
   const Eigen::Isometry3d target = shifted(start, {20.0, -5.0, 10.0});
   // |d| = 22.9 mm at 100 mm/s, 500 mm/s^2: d >= v^2/a = 20 mm, so T = d/v + v/a = 0.429 s.
@@ -44,10 +42,8 @@ TEST_CASE("moveTo reaches the target and completes after the motion, not before"
   CHECK(bench.controller.programsAccepted() == 1);
 }
 
-TEST_CASE("a pure rotation is sent with the angular limits and completes") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "a pure rotation is sent with the angular limits and completes") {
   Eigen::Isometry3d target = start;
   target.linear() =
       start.linear() *
@@ -58,10 +54,9 @@ TEST_CASE("a pure rotation is sent with the angular limits and completes") {
   CHECK((bench.truePose().translation() - start.translation()).norm() <= 0.1 + 1e-9);
 }
 
-TEST_CASE("protective stop mid-move aborts with RobotStopError, then unlock and move again") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(
+    test::UrBenchRobot,
+    "protective stop mid-move aborts with RobotStopError, then unlock and move again") {
   // 60 mm at 50 mm/s: 1.3 s of motion; the stop strikes 0.4 s after the program starts.
   bench.controller.scheduleProtectiveStop(bench.controller.snapshot().t_s + 0.4);
   const auto t0 = std::chrono::steady_clock::now();
@@ -102,10 +97,7 @@ TEST_CASE("unlock is refused within the controller's 5 s after the stop") {
   CHECK_THROWS_AS(robot.unlockProtectiveStop(), RobotStopError);
 }
 
-TEST_CASE("stop() from another thread ends a move with RobotStopError") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(test::UrBenchRobot, "stop() from another thread ends a move with RobotStopError") {
   auto move = std::async(std::launch::async, [&] {
     robot.moveTo(shifted(start, {0.0, 60.0, 0.0}), limits(50.0), 10000ms);
   });
@@ -118,13 +110,8 @@ TEST_CASE("stop() from another thread ends a move with RobotStopError") {
   CHECK(robot.state() == RobotState::Ready);
 }
 
-TEST_CASE("a controller in local control never runs the program: clear error, no hang") {
-  auto copt = UrBench::defaultControllerOptions();
-  copt.remote_control = false;
-  UrBench bench(copt);
-  auto o = bench.robotOptions();
-  o.program_start_timeout_s = 0.5;
-  ur::UrRobot robot(o);
+TEST_CASE_METHOD(test::LocalControlUr,
+                 "a controller in local control never runs the program: clear error, no hang") {
   CHECK_FALSE(robot.isInRemoteControl());
   const auto t0 = std::chrono::steady_clock::now();
   CHECK_THROWS_WITH(robot.moveTo(shifted(robot.pose(), {10.0, 0.0, 0.0}), limits(50.0), 10000ms),
@@ -133,9 +120,9 @@ TEST_CASE("a controller in local control never runs the program: clear error, no
   CHECK(bench.controller.programsRejected() == 1);
 }
 
-TEST_CASE("a move outside the workspace ends in a protective stop, as on a real controller") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
+TEST_CASE_METHOD(
+    test::UrBenchRobot,
+    "a move outside the workspace ends in a protective stop, as on a real controller") {
   Eigen::Isometry3d far = robot.pose();
   far.translation() = Eigen::Vector3d(2000.0, 0.0, 300.0);  // beyond the 850 mm reach
   CHECK_THROWS_AS(robot.moveTo(far, limits(100.0), 10000ms), RobotStopError);

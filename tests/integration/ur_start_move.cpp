@@ -20,7 +20,6 @@ using namespace std::chrono_literals;
 using test::limits;
 using test::secondsSince;
 using test::shifted;
-using test::UrBench;
 
 namespace {
 double steadyNowS() {
@@ -28,11 +27,9 @@ double steadyNowS() {
 }
 }  // namespace
 
-TEST_CASE("startMove returns with the arm moving, moveInProgress ends on the target") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "startMove returns with the arm moving, moveInProgress ends on the target") {
   REQUIRE(robot.supportsStartMove());
-  const Eigen::Isometry3d start = robot.pose();
   const Eigen::Isometry3d target = shifted(start, {20.0, 0.0, 0.0});
   // 20 mm at 20 mm/s, 500 mm/s^2: T = d/v + v/a = 1.04 s.
   const auto t0 = std::chrono::steady_clock::now();
@@ -56,10 +53,8 @@ TEST_CASE("startMove returns with the arm moving, moveInProgress ends on the tar
   CHECK(bench.controller.programsAccepted() == 1);
 }
 
-TEST_CASE("poseAt a past time is where the arm was then, from the stamped RTDE stream") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "poseAt a past time is where the arm was then, from the stamped RTDE stream") {
   const Eigen::Vector3d dir(0.0, 1.0, 0.0);
   // 80 mm at 100 mm/s: 0.9 s of motion, 0.6 s of it at 100 mm/s.
   REQUIRE(robot.startMove(shifted(start, 80.0 * dir), limits(100.0)));
@@ -96,10 +91,8 @@ TEST_CASE("poseAt a past time is where the arm was then, from the stamped RTDE s
   CHECK_FALSE(robot.poseAt(steadyNowS() - 10.0).has_value());
 }
 
-TEST_CASE("a protective stop during startMove's motion ends it and state() says so") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "a protective stop during startMove's motion ends it and state() says so") {
   bench.controller.scheduleProtectiveStopInMove(1, 0.4);
   // 60 mm at 50 mm/s: 1.3 s of motion, the stop at 40 % of it.
   REQUIRE(robot.startMove(shifted(start, {60.0, 0.0, 0.0}), limits(50.0)));
@@ -113,10 +106,8 @@ TEST_CASE("a protective stop during startMove's motion ends it and state() says 
   CHECK_THROWS_WITH(robot.startMove(start, limits(50.0)), Catch::Contains("protective stop"));
 }
 
-TEST_CASE("stop() ends a startMove, and the next startMove runs after the stopl") {
-  UrBench bench;
-  ur::UrRobot robot(bench.robotOptions());
-  const Eigen::Isometry3d start = robot.pose();
+TEST_CASE_METHOD(test::UrBenchRobot,
+                 "stop() ends a startMove, and the next startMove runs after the stopl") {
   REQUIRE(robot.startMove(shifted(start, {0.0, 60.0, 0.0}), limits(50.0)));
   std::this_thread::sleep_for(400ms);
   robot.stop();
@@ -131,13 +122,8 @@ TEST_CASE("stop() ends a startMove, and the next startMove runs after the stopl"
   CHECK(robot.state() == RobotState::Ready);
 }
 
-TEST_CASE("startMove on a controller in local control fails like moveTo, without a hang") {
-  auto copt = UrBench::defaultControllerOptions();
-  copt.remote_control = false;
-  UrBench bench(copt);
-  auto o = bench.robotOptions();
-  o.program_start_timeout_s = 0.5;
-  ur::UrRobot robot(o);
+TEST_CASE_METHOD(test::LocalControlUr,
+                 "startMove on a controller in local control fails like moveTo, without a hang") {
   const auto t0 = std::chrono::steady_clock::now();
   CHECK_THROWS_WITH(robot.startMove(shifted(robot.pose(), {10.0, 0.0, 0.0}), limits(50.0)),
                     Catch::Contains("remote control"));
