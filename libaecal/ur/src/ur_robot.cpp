@@ -6,6 +6,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "aecal/core/error.hpp"
 #include "aecal/core/ur_pose.hpp"
@@ -47,26 +48,23 @@ double rotationAngle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a.transpose() * b).angle();
 }
 
+/// The safety_status_bits bit of each safety_mode that is a stop.
+constexpr std::pair<std::int32_t, std::uint32_t> kStopBitOfMode[] = {
+    {rtde::safety_mode::kProtectiveStop, rtde::safety_bit::kProtectiveStopped},
+    {rtde::safety_mode::kSafeguardStop, rtde::safety_bit::kSafeguardStopped},
+    {rtde::safety_mode::kSystemEmergencyStop, rtde::safety_bit::kSystemEmergencyStopped},
+    {rtde::safety_mode::kRobotEmergencyStop, rtde::safety_bit::kRobotEmergencyStopped},
+    {rtde::safety_mode::kViolation, rtde::safety_bit::kViolation},
+    {rtde::safety_mode::kFault, rtde::safety_bit::kFault},
+};
+
 /// Safety stop bits of a sample, from safety_status_bits or, without it, from safety_mode.
 std::uint32_t stopBits(const RtdeSample& s) {
   if (s.safety_status_bits) return *s.safety_status_bits & kStopBits;
   if (!s.safety_mode) return 0;
-  switch (*s.safety_mode) {
-    case rtde::safety_mode::kProtectiveStop:
-      return rtde::safety_bit::kProtectiveStopped;
-    case rtde::safety_mode::kSafeguardStop:
-      return rtde::safety_bit::kSafeguardStopped;
-    case rtde::safety_mode::kSystemEmergencyStop:
-      return rtde::safety_bit::kSystemEmergencyStopped;
-    case rtde::safety_mode::kRobotEmergencyStop:
-      return rtde::safety_bit::kRobotEmergencyStopped;
-    case rtde::safety_mode::kViolation:
-      return rtde::safety_bit::kViolation;
-    case rtde::safety_mode::kFault:
-      return rtde::safety_bit::kFault;
-    default:
-      return 0;
-  }
+  for (const auto& [mode, bit] : kStopBitOfMode)
+    if (*s.safety_mode == mode) return bit;
+  return 0;
 }
 
 std::string describeStop(std::uint32_t bits) {
@@ -85,6 +83,15 @@ std::string describeStop(std::uint32_t bits) {
     return "safeguard stop (a safety input is open); close the safeguard, then resume";
   }
   return "safety violation or fault; see the pendant's log and restart the safety system";
+}
+
+/// The error of a move program the controller did not start within program_start_timeout_s.
+IoError programNotStarted(const std::string& robot, const UrRobotOptions& o) {
+  return IoError(robot + ": the controller did not run the move program within " +
+                 fixed(o.program_start_timeout_s, 1) +
+                 " s; check that the robot is in remote control mode (e-Series), that the "
+                 "secondary interface (port " +
+                 std::to_string(o.secondary_port) + ") is enabled, and the pendant's log");
 }
 
 }  // namespace
@@ -328,12 +335,7 @@ void UrRobot::moveTo(const Eigen::Isometry3d& base_T_tool, const MoveLimits& lim
                            "or replaced (another program sent? stop()?)");
     }
     if (!seen_running && elapsed_s > options_.program_start_timeout_s) {
-      throw IoError(name() + ": the controller did not run the move program within " +
-                    fixed(options_.program_start_timeout_s, 1) +
-                    " s; check that the robot is in remote control mode (e-Series), that the "
-                    "secondary interface (port " +
-                    std::to_string(options_.secondary_port) +
-                    ") is enabled, and the pendant's log");
+      throw programNotStarted(name(), options_);
     }
   }
 }
@@ -370,12 +372,7 @@ bool UrRobot::startMove(const Eigen::Isometry3d& base_T_tool, const MoveLimits& 
     const double elapsed_s = std::chrono::duration<double>(SteadyClock::now() - t_send).count();
     const double left_s = options_.program_start_timeout_s - elapsed_s;
     if (left_s <= 0) {
-      throw IoError(name() + ": the controller did not run the move program within " +
-                    fixed(options_.program_start_timeout_s, 1) +
-                    " s; check that the robot is in remote control mode (e-Series), that the "
-                    "secondary interface (port " +
-                    std::to_string(options_.secondary_port) +
-                    ") is enabled, and the pendant's log");
+      throw programNotStarted(name(), options_);
     }
     RtdeSample s;
     try {
