@@ -40,22 +40,20 @@
 namespace {
 
 struct Args {
-  std::string bind = "127.0.0.1";
+  /// The controller's and its servers' options that flags set as they are (the defaults are
+  /// theirs); run() sets the rest from the fields below (e_series, remote_control, the ports).
+  aecal::sim_servers::SimControllerOptions controller;
+  aecal::sim_servers::UrServersOptions servers;
   int rtde_port = 30004;
   int primary_port = 30001;
   int secondary_port = 30002;
   int dashboard_port = 29999;
-  double time_scale = 1.0;
   bool cb3 = false;
-  int rtde_max_protocol = 2;
   bool local_control = false;
-  double unlock_delay_s = 5.0;
   std::uint64_t seed = 1;
   std::string config_path;
-  std::string programs_dir;
   std::optional<double> protective_stop_at_s;
   std::optional<std::uint64_t> protective_stop_in_move;
-  std::optional<double> drop_rtde_at_s;
   std::optional<double> ae_unplug_at_s;
   double ae_unplug_for_s = 0.0;
   bool no_ae = false;
@@ -117,38 +115,33 @@ std::uint16_t port(int p, const char* what) {
 
 int run(const Args& a) {
   using namespace aecal::sim_servers;
-  SimControllerOptions copt;
-  copt.time_scale = a.time_scale;
+  SimControllerOptions copt = a.controller;
   copt.e_series = !a.cb3;
   copt.remote_control = !a.local_control;
-  copt.unlock_delay_s = a.unlock_delay_s;
-  copt.programs_dir = a.programs_dir;
   SimController controller(loadConfig(a), copt);
   if (a.protective_stop_at_s) controller.scheduleProtectiveStop(*a.protective_stop_at_s);
   if (a.protective_stop_in_move)
     controller.scheduleProtectiveStopInMove(*a.protective_stop_in_move);
-  if (const auto w = aecal::nonLoopbackWarning("--bind", a.bind,
+  if (const auto w = aecal::nonLoopbackWarning("--bind", a.servers.bind_address,
                                                "the simulated robot (RTDE, URScript, dashboard)")) {
     fmt::print(stderr, "aecal-sim: {}\n", *w);
   }
 
-  UrServersOptions sopt;
-  sopt.bind_address = a.bind;
+  UrServersOptions sopt = a.servers;
   sopt.rtde_port = port(a.rtde_port, "rtde-port");
   sopt.primary_port = port(a.primary_port, "primary-port");
   sopt.secondary_port = port(a.secondary_port, "secondary-port");
   sopt.dashboard_port = port(a.dashboard_port, "dashboard-port");
-  sopt.drop_rtde_at_s = a.drop_rtde_at_s;
-  if (a.rtde_max_protocol != 1 && a.rtde_max_protocol != 2) {
-    throw aecal::InvalidArgument(fmt::format(
-        "--rtde-max-protocol {} is not an RTDE protocol version; use 1 or 2", a.rtde_max_protocol));
+  if (sopt.max_protocol_version != 1 && sopt.max_protocol_version != 2) {
+    throw aecal::InvalidArgument(
+        fmt::format("--rtde-max-protocol {} is not an RTDE protocol version; use 1 or 2",
+                    sopt.max_protocol_version));
   }
-  sopt.max_protocol_version = a.rtde_max_protocol;
   UrServers servers(controller, sopt);
   if (!a.teach_scripts_dir.empty()) writeTeachScripts(controller, a.teach_scripts_dir);
 
   fmt::print("aecal-sim: simulated UR5 ({}, RTDE up to {:.0f} Hz), time x{}, seed {}\n",
-             a.cb3 ? "CB3" : "e-Series", controller.maxFrequencyHz(), a.time_scale, a.seed);
+             a.cb3 ? "CB3" : "e-Series", controller.maxFrequencyHz(), copt.time_scale, a.seed);
   fmt::print("rtde_port={}\nprimary_port={}\nsecondary_port={}\ndashboard_port={}\n",
              servers.rtdePort(), servers.primaryPort(), servers.secondaryPort(),
              servers.dashboardPort());
@@ -157,7 +150,7 @@ int run(const Args& a) {
   if (!a.no_ae) {
     PtyAeServerOptions aopt;
     aopt.frame_rate_hz = controller.world().config().ae.frame_period_s > 0
-                             ? a.time_scale / controller.world().config().ae.frame_period_s
+                             ? copt.time_scale / controller.world().config().ae.frame_period_s
                              : 30.0;
     aopt.link_path = a.ae_link;
     // Called at the first plug (construction) and after every replug / unplug.
@@ -194,7 +187,7 @@ int run(const Args& a) {
   std::unique_ptr<aecal::igtl::TrackerServer> tracker;
   if (a.tracker_port) {
     aecal::igtl::TrackerServerOptions topt;
-    topt.host = a.bind;
+    topt.host = sopt.bind_address;
     topt.port = port(*a.tracker_port, "tracker-port");
     {
       std::lock_guard lk(controller.worldMutex());
@@ -261,7 +254,8 @@ int main(int argc, char** argv) {
       "'ready'. Times are simulated seconds since start. A --bind outside 127.0.0.0/8 and ::1\n"
       "warns: nothing here authenticates anyone (docs/hardware.md).",
       "aecal-sim"};
-  app.add_option("--bind", a.bind, "Address to listen on (keep the loopback default)")
+  app.add_option("--bind", a.servers.bind_address,
+                 "Address to listen on (keep the loopback default)")
       ->capture_default_str();
   app.add_option("--rtde-port", a.rtde_port, "RTDE port (0 = free)")->capture_default_str();
   app.add_option("--primary-port", a.primary_port,
@@ -272,21 +266,22 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--dashboard-port", a.dashboard_port, "Dashboard server port")
       ->capture_default_str();
-  app.add_option("--time-scale", a.time_scale, "Simulated seconds per wall second, (0, 100]")
+  app.add_option("--time-scale", a.controller.time_scale,
+                 "Simulated seconds per wall second, (0, 100]")
       ->capture_default_str();
   app.add_flag("--cb3", a.cb3, "Behave as a CB3 controller (URControl 3.x, RTDE <= 125 Hz)");
-  app.add_option("--rtde-max-protocol", a.rtde_max_protocol,
+  app.add_option("--rtde-max-protocol", a.servers.max_protocol_version,
                  "Highest RTDE protocol version accepted (1 = an old controller: clients must "
                  "fall back)")
       ->capture_default_str();
   app.add_flag("--local-control", a.local_control,
                "Not in remote control: programs on the client interfaces are ignored");
-  app.add_option("--unlock-delay", a.unlock_delay_s,
+  app.add_option("--unlock-delay", a.controller.unlock_delay_s,
                  "Seconds after a protective stop before 'unlock protective stop' succeeds")
       ->capture_default_str();
   app.add_option("--seed", a.seed, "Random seed of the simulated world")->capture_default_str();
   app.add_option("--config", a.config_path, "Simulator parameters (JSON; see aecal simulate)");
-  app.add_option("--programs", a.programs_dir,
+  app.add_option("--programs", a.controller.programs_dir,
                  "Directory of programs for the dashboard's 'load NAME.urp': it runs "
                  "NAME.script (URScript) from here; without it every NAME.urp loads as a "
                  "program that waits until stopped");
@@ -297,7 +292,7 @@ int main(int argc, char** argv) {
                  "Fault: protective stop halfway through the N-th move (1 = the first program's "
                  "move): the same move whatever the wall-clock timing")
       ->check(aecal::cli::positiveNumber());
-  app.add_option("--drop-rtde-at", a.drop_rtde_at_s,
+  app.add_option("--drop-rtde-at", a.servers.drop_rtde_at_s,
                  "Fault: close every RTDE connection at this simulated time [s]");
   app.add_option("--ae-unplug-at", a.ae_unplug_at_s, "Fault: unplug the AE board at [s]");
   app.add_option("--ae-unplug-for", a.ae_unplug_for_s, "... for this long [s] (0 = for good)")
