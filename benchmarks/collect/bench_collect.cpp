@@ -19,10 +19,11 @@
 #include "../seed_args.hpp"
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/forwarding_robot.hpp"
 #include "aecal/sim/world.hpp"
-#include "aecal/core/directivity.hpp"
 #include "aecal/solve/pipeline.hpp"
+#include "aecal_test/sim_collect.hpp"
 
 namespace fs = std::filesystem;
 using namespace aecal;
@@ -43,10 +44,7 @@ struct RunStats {
   /// The same against the y the solve's directivity correction gives the AE (docs/solvers.md
   /// "Directivity correction"): what the solve's data are off the AE's true position.
   double corrected_mean_mm = 0, corrected_max_mm = 0;
-  /// Mean square of the Cramer-Rao bound of each recorded profile's peak position [mm^2]:
-  /// 1 / sum_k (d lambda_k / d mu)^2 / (s^2 lambda_k) over its samples, lambda the simulator's
-  /// mean TC there (its true beam and directivity), s the counting noise scale.
-  double crlb_ms_mm2 = 0;
+  double crlb_ms_mm2 = 0;  ///< cramerRaoMeanSquareMm2 of the recorded profiles [mm^2]
   double wall_s = 0;
   /// Simulated time per observation in approach moves, search moves, AE frames [s] (origin
   /// included, divided by the protocol observations), and moves / pose samples per observation.
@@ -123,27 +121,52 @@ class MeteredAe final : public AeSensor {
   Meter& m_;
 };
 
+/// The mean over `obs` of the Cramer-Rao bound's square for the peak position of each recorded
+/// TC profile [mm^2]: 1 / sum_k (d lambda_k / d mu)^2 / (s^2 lambda_k) over its samples, lambda
+/// the simulator's mean TC there (its true beam and directivity), s the counting noise scale.
+double cramerRaoMeanSquareMm2(const sim::World& world, const std::vector<Observation>& obs) {
+  const Eigen::Isometry3d X = world.trueToolTImage();
+  const double s2 = world.config().ae.tc_noise_scale * world.config().ae.tc_noise_scale;
+  double sum = 0;
+  int counted = 0;
+  for (const Observation& ob : obs) {
+    auto lambda = [&](double y_mm) {
+      Eigen::Isometry3d along = Eigen::Isometry3d::Identity();
+      along.translation().y() = y_mm;
+      return world.truthAt(ob.base_T_tool * X * along * X.inverse()).tc_expected;
+    };
+    double info = 0;
+    const double h = 1e-3;  // mm; lambda is smooth (a Gaussian times a quadratic)
+    for (const TcSample& t : ob.tc_profile) {
+      const double l = lambda(t.y_mm);
+      if (!(l > 0)) continue;
+      const double dl = (lambda(t.y_mm - h) - lambda(t.y_mm + h)) / (2 * h);
+      info += dl * dl / (s2 * l);
+    }
+    if (info > 0) {
+      sum += 1.0 / info;
+      ++counted;
+    }
+  }
+  return counted > 0 ? sum / counted : 0.0;
+}
+
 RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uint64_t seed,
                  const fs::path& dir) {
-  sim::SimConfig cfg;
-  cfg.seed = seed;
-  sim::World world(cfg);
-  collect::CollectOptions opt;
-  opt.strategy = strategy;
-  opt.applyStrategyPreset();
+  sim::World world(aecal::test::seededSimConfig(seed));
+  // As `aecal collect` does: the strategy's preset, the probe with the SOS from the water.
+  collect::CollectOptions opt = aecal::test::optionsFor(world, strategy);
   // Measurement switches for docs/benchmarks.md's step-by-step table (defaults: off).
   if (std::getenv("AECAL_BENCH_NO_SWEEP")) opt.search.fast_sweep = false;
   if (const char* sd = std::getenv("AECAL_BENCH_SWEEP_SD"))
     opt.search.fast_sweep_sd_mm = std::atof(sd);
   if (std::getenv("AECAL_BENCH_GREEDY_ORDER")) opt.shortest_tour = false;
   if (std::getenv("AECAL_BENCH_NO_BLEND")) opt.blend_approach = false;
-  opt.probe = world.localisingProbe();  // as `aecal collect` does: SOS from the water
-  const fs::path journal_path =
-      dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed);
-  fs::remove(journal_path);
+  const aecal::benchmarks::RunJournal journal_file(
+      dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed));
   const auto wall0 = std::chrono::steady_clock::now();
   collect::JournalWriter journal = collect::JournalWriter::create(
-      journal_path, protocol, world.teach(), opt.probe, strategy, {});
+      journal_file.path, protocol, world.teach(), opt.probe, strategy, {});
   Meter meter{world};
   MeteredRobot robot(meter);
   MeteredAe ae(meter);
@@ -165,6 +188,7 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
   s.completed = rep.status == collect::Status::Completed;
   s.status = std::string(collect::toString(rep.status)) + ": " + rep.message;
   {
+    // The data the solve uses: the AE's true y against the y its directivity correction gives.
     Dataset d;
     d.observations = collector.observations();
     d.probe = opt.probe;
@@ -175,29 +199,7 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
       s.corrected_mean_mm += e / static_cast<double>(signed_y.size());
       s.corrected_max_mm = std::max(s.corrected_max_mm, e);
     }
-    const Eigen::Isometry3d X = world.trueToolTImage();
-    const double s2 = cfg.ae.tc_noise_scale * cfg.ae.tc_noise_scale;
-    int counted = 0;
-    for (const Observation& ob : d.observations) {
-      auto lambda = [&](double y_mm) {
-        Eigen::Isometry3d along = Eigen::Isometry3d::Identity();
-        along.translation().y() = y_mm;
-        return world.truthAt(ob.base_T_tool * X * along * X.inverse()).tc_expected;
-      };
-      double info = 0;
-      const double h = 1e-3;  // mm; lambda is smooth (Gaussian times a quadratic)
-      for (const TcSample& t : ob.tc_profile) {
-        const double l = lambda(t.y_mm);
-        if (!(l > 0)) continue;
-        const double dl = (lambda(t.y_mm - h) - lambda(t.y_mm + h)) / (2 * h);
-        info += dl * dl / (s2 * l);
-      }
-      if (info > 0) {
-        s.crlb_ms_mm2 += 1.0 / info;
-        ++counted;
-      }
-    }
-    if (counted > 0) s.crlb_ms_mm2 /= counted;
+    s.crlb_ms_mm2 = cramerRaoMeanSquareMm2(world, d.observations);
   }
   s.observations = rep.recorded;
   s.sim_time_s = world.nowS() - t0;
@@ -242,16 +244,13 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
                  costs[i].fitted_sigma_mm, prof);
     }
   }
-  fs::remove(journal_path);
   return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const aecal::benchmarks::SeedArgs args = aecal::benchmarks::parseSeedArgs(argc, argv, 5);
-  const int seeds = args.seeds;
-  const fs::path dir = args.journal_dir;
+  const auto [seeds, dir] = aecal::benchmarks::parseSeedArgs(argc, argv, 5);
   fmt::print(
       "Collection on the simulator (default SimConfig), {} seeds per row; times are "
       "simulated seconds per protocol observation (approach + search + record).\n\n",
