@@ -21,24 +21,41 @@ constexpr double kBeamSigmaMm = 1.2;
 constexpr double kPeakTc = 100.0;
 constexpr double kAmplitudeNoise = 0.03;  // relative, 1 sigma, on each profile's peak TC
 
+/// The generator's 50 poses, tilted up to 0.4 rad (23 deg) about each image axis, with the
+/// AE's lateral and axial noise (0.1, 0.05 mm); the elevational error is what each test puts
+/// there.
+test::SyntheticOptions tiltedPoses(std::uint64_t seed) {
+  test::SyntheticOptions so;
+  so.seed = seed;
+  so.max_angle_rad = 0.4;
+  so.sigma_lateral_mm = 0.1;
+  so.sigma_axial_mm = 0.05;
+  return so;
+}
+
+/// A profile recorded on its TC peak: a Gaussian of width kBeamSigmaMm and peak `peak`,
+/// sampled every 0.3 mm over +-3 mm, in whole counts.
+std::vector<TcSample> centredProfile(double peak) {
+  std::vector<TcSample> p;
+  for (int k = -10; k <= 10; ++k) {
+    const double s = 0.3 * k;
+    const double tc = peak * std::exp(-s * s / (2.0 * kBeamSigmaMm * kBeamSigmaMm));
+    p.push_back(TcSample{s, static_cast<int>(std::lround(tc))});
+  }
+  return p;
+}
+
 struct Made {
   Dataset data;
   double largest_shift_mm = 0;
 };
 
-/// Synthetic observations (tilted up to 0.4 rad about each image axis from the nominal image
-/// orientation R0 of the generator) moved so that the AE sits at y = 2 a sigma_b^2 theta_x /
+/// tiltedPoses (tilted from the nominal image orientation R0 of the generator) moved so that the AE sits at y = 2 a sigma_b^2 theta_x /
 /// (z S(theta)) in the image, theta measured from R0, each with a TC profile centred on the
 /// recorded pose.
 Made makeDirectional(std::uint64_t seed) {
-  test::SyntheticOptions so;
-  so.count = 40;
-  so.seed = seed;
-  so.max_angle_rad = 0.4;
-  so.sigma_lateral_mm = 0.1;
-  so.sigma_axial_mm = 0.05;
   Made m;
-  m.data = test::makeSynthetic(so);
+  m.data = test::makeSynthetic(tiltedPoses(seed));
   const Eigen::Isometry3d X = m.data.truth->tool_T_image;
   Eigen::Matrix3d R0;
   R0 << 1, 0, 0, 0, -1, 0, 0, 0, -1;
@@ -53,12 +70,7 @@ Made makeDirectional(std::uint64_t seed) {
     m.largest_shift_mm = std::max(m.largest_shift_mm, std::abs(y));
     // The AE at image y: the probe moved by -y along image y (P is fixed in the base).
     ob.base_T_tool.pretranslate(-(R_img * Eigen::Vector3d(0.0, y, 0.0)));
-    const double peak = kPeakTc * S * (1.0 + kAmplitudeNoise * n01(rng));
-    for (int k = -10; k <= 10; ++k) {
-      const double s = 0.3 * k;
-      const double tc = peak * std::exp(-s * s / (2.0 * kBeamSigmaMm * kBeamSigmaMm));
-      ob.tc_profile.push_back(TcSample{s, static_cast<int>(std::lround(tc))});
-    }
+    ob.tc_profile = centredProfile(kPeakTc * S * (1.0 + kAmplitudeNoise * n01(rng)));
   }
   return m;
 }
@@ -86,7 +98,7 @@ TEST_CASE("the directivity correction finds the AE off the image plane where its
   CHECK_THAT(without.summary.message, !Catch::Contains("directivity correction ("));
   CHECK_THAT(with.noise_model->reason, Catch::Contains("the directivity correction's uncertainty"));
 
-  // The curvature from the 40 peak TCs: 3 % amplitude noise on peaks of 100 S counts over a
+  // The curvature from the 50 peak TCs: 3 % amplitude noise on peaks of 100 S counts over a
   // spread of theta^2 up to 0.32 rad^2 gives a standard error of about 0.05 /rad^2; the printed
   // sigma is the fit's own, and a is within 3 of it.
   const std::string& msg = with.summary.message;
@@ -101,8 +113,7 @@ TEST_CASE("the directivity correction finds the AE off the image plane where its
 
   // X: uncorrected, the shifts (up to ~0.2 mm, linear in the tilt about image x) are an axial
   // translation of X well beyond its random error; corrected, what is left is the image noise
-  // and the tilts' reference (the chordal mean of 40 uniform tilts, about 0.04 rad from R0, a
-  // tenth of the 0.4 rad range): the corner error is within 3 predicted sigma.
+  // and the fitted axis's error: the corner error is within 3 predicted sigma.
   const double e_with = largestCornerError(with, m.data);
   const double e_without = largestCornerError(without, m.data);
   const double sigma = std::max({(*with.corner_sigma_mm)[0], (*with.corner_sigma_mm)[1],
@@ -118,24 +129,11 @@ TEST_CASE("no directivity correction where the peak TCs show no directivity",
           "[pipeline][noise][midplane][directivity]") {
   // Profiles of one peak TC whatever the tilt: a = 0 is not above twice its standard error,
   // so the data stay as recorded and the solve is the one without the correction.
-  test::SyntheticOptions so;
-  so.count = 40;
-  so.seed = 22;
-  so.max_angle_rad = 0.4;
-  so.sigma_lateral_mm = 0.1;
-  so.sigma_axial_mm = 0.05;
-  Dataset d = test::makeSynthetic(so);
+  Dataset d = test::makeSynthetic(tiltedPoses(22));
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n01(0.0, 1.0);
-  for (Observation& ob : d.observations) {
-    const double peak = kPeakTc * (1.0 + kAmplitudeNoise * n01(rng));
-    for (int k = -10; k <= 10; ++k) {
-      const double s = 0.3 * k;
-      ob.tc_profile.push_back(TcSample{
-          s, static_cast<int>(std::lround(
-                 peak * std::exp(-s * s / (2.0 * kBeamSigmaMm * kBeamSigmaMm))))});
-    }
-  }
+  for (Observation& ob : d.observations)
+    ob.tc_profile = centredProfile(kPeakTc * (1.0 + kAmplitudeNoise * n01(rng)));
   PipelineOptions off;
   off.correct_directivity = false;
   const CalibrationResult with = calibrate(d), without = calibrate(d, off);
