@@ -10,10 +10,10 @@
 #include <Eigen/Eigenvalues>
 
 #include "aecal/core/dataset.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/probe.hpp"
 #include "aecal/core/result.hpp"
 #include "aecal/core/uncertainty.hpp"
-#include "aecal/core/directivity.hpp"
 #include "aecal/solve/refine.hpp"
 
 namespace aecal::detail {

@@ -3,8 +3,9 @@
 /// The AE's directivity as a searched collection shows it (docs/solvers.md "Directivity
 /// correction"): an AE less sensitive to sound arriving off its axis puts the TC peak of a
 /// tilted probe off the geometric mid-plane, by an amount the TC profiles themselves predict.
-/// The solve corrects its data with it (aecal::solve's calibrate()) and a check its own
-/// (aecal::collect's evaluateCheck()); here so that both use one model.
+/// The solve corrects its data with it (aecal::solve's calibrate()) and a check its own with
+/// the model the calibration stored (aecal::collect's testObservations(), updateCalibration());
+/// here so that both use one model.
 
 #include <optional>
 #include <string>
@@ -18,8 +19,7 @@ namespace aecal {
 
 /// The paper's AE directivity: its ~40 deg cut-off and the sensitivity just inside it
 /// (docs/simulator.md, `ae.directivity_at_cutoff`). The mid-plane systematic assumes it where
-/// the data cannot show their own (no correction); the correction floors S at the latter, and
-/// a check without its calibration's data set corrects with it.
+/// the data are not corrected; the correction floors S at the latter.
 constexpr double kDirectivityCutoffRad = 40.0 * 3.14159265358979323846 / 180.0;
 constexpr double kDirectivityAtCutoff = 0.3;
 /// The curvature a of S = 1 - a theta^2 of that directivity [1/rad^2] (1.436).
