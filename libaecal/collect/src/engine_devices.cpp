@@ -6,10 +6,9 @@
 #include <chrono>
 #include <cmath>
 
-#include <Eigen/SVD>
-
 #include <fmt/format.h>
 
+#include "aecal/core/closed_form.hpp"  // detail::projectToSO3
 #include "aecal/core/error.hpp"
 #include "aecal/core/localisation.hpp"
 
@@ -172,15 +171,8 @@ Eigen::Isometry3d EngineDevices::averagedPose() {
     t += p.translation() / n;
     R += p.linear() / n;
   }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d Rn = svd.matrixU() * svd.matrixV().transpose();
-  if (Rn.determinant() < 0) {
-    Eigen::Matrix3d U = svd.matrixU();
-    U.col(2) *= -1;
-    Rn = U * svd.matrixV().transpose();
-  }
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Rn;
+  T.linear() = aecal::detail::projectToSO3(R);  // the chordal mean
   T.translation() = t;
   return T;
 }

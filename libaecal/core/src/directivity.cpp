@@ -6,10 +6,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Eigen/SVD>
+
+#include "aecal/core/observability.hpp"  // meanImageRotation, imageRotationFrom
 
 namespace aecal {
 
@@ -65,43 +65,36 @@ std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<O
   return peak;
 }
 
-Eigen::Matrix3d meanImageRotation(const std::vector<Observation>& obs,
-                                  const Eigen::Matrix3d& tool_R_image) {
-  Eigen::Matrix3d Rsum = Eigen::Matrix3d::Zero();
-  for (const Observation& ob : obs) Rsum += ob.base_T_tool.linear() * tool_R_image;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(Rsum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d Rbar = svd.matrixU() * svd.matrixV().transpose();
-  if (Rbar.determinant() < 0) {
-    Eigen::Matrix3d U = svd.matrixU();
-    U.col(2) *= -1;
-    Rbar = U * svd.matrixV().transpose();
-  }
-  return Rbar;
-}
-
-Eigen::Vector3d imageTilt(const Observation& ob, const Eigen::Matrix3d& tool_R_image,
-                          const Eigen::Matrix3d& base_R_reference_image) {
-  const Eigen::AngleAxisd d(base_R_reference_image.transpose() * ob.base_T_tool.linear() *
-                            tool_R_image);
-  return d.angle() * d.axis();
-}
-
 namespace {
 
-/// a and the axis offset (theta0_x, theta0_y) from the least-squares coefficients of
+using Peaks = std::vector<std::optional<TcProfilePeak>>;
+
+/// a, theta0 from the least-squares coefficients b = (b0, bx, by, b2) of
 /// peak = b0 + bx theta_x + by theta_y + b2 theta^2, which is c (1 - a |theta - theta0|^2):
-/// c a = -b2, theta0 = -(bx, by) / (2 b2), c = b0 - b2 |theta0|^2.
-Eigen::Vector3d curvatureAndAxis(const Eigen::Vector4d& b) {
-  const Eigen::Vector2d theta0 = -b.segment<2>(1) / (2.0 * b(3));
-  const double c = b(0) - b(3) * theta0.squaredNorm();
-  return Eigen::Vector3d(-b(3) / c, theta0.x(), theta0.y());
+/// theta0 = -(bx, by) / (2 b2), c = b0 - (bx^2 + by^2) / (4 b2), a = -b2 / c; and the gradient
+/// of a in b (for the delta method).
+struct CurvatureAndAxis {
+  double a = 0;
+  Eigen::Vector2d theta0 = Eigen::Vector2d::Zero();
+  Eigen::Vector4d grad_a = Eigen::Vector4d::Zero();
+};
+CurvatureAndAxis curvatureAndAxis(const Eigen::Vector4d& b) {
+  CurvatureAndAxis out;
+  const double q = b(1) * b(1) + b(2) * b(2);
+  const double c = b(0) - q / (4.0 * b(3));
+  out.theta0 = -b.segment<2>(1) / (2.0 * b(3));
+  out.a = -b(3) / c;
+  // a = -b2 / c: da = (b2 / c^2) dc - db2 / c, dc = db0 - bx dbx / (2 b2) - by dby / (2 b2)
+  // + q db2 / (4 b2^2).
+  const double k = b(3) / (c * c);
+  out.grad_a = Eigen::Vector4d(k, -k * b(1) / (2.0 * b(3)), -k * b(2) / (2.0 * b(3)),
+                               k * q / (4.0 * b(3) * b(3)) - 1.0 / c);
+  return out;
 }
 
-}  // namespace
-
-std::optional<DirectivityModel> estimateDirectivity(const std::vector<Observation>& obs,
-                                                    const Eigen::Matrix3d& tool_R_image) {
-  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
+std::optional<DirectivityModel> fitDirectivity(const std::vector<Observation>& obs,
+                                               const Peaks& peak,
+                                               const Eigen::Matrix3d& tool_R_image) {
   const Eigen::Matrix3d R_mean = meanImageRotation(obs, tool_R_image);
   // peak = b0 + bx theta_x + by theta_y + b2 theta^2 by least squares over the usable profiles,
   // theta the beam's tilt from the mean image orientation: the AE's axis need not be the
@@ -112,7 +105,7 @@ std::optional<DirectivityModel> estimateDirectivity(const std::vector<Observatio
   int m = 0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (!peak[i]) continue;
-    const Eigen::Vector3d t = imageTilt(obs[i], tool_R_image, R_mean);
+    const Eigen::Vector3d t = imageRotationFrom(obs[i], tool_R_image, R_mean);
     rows[i] = Eigen::Vector4d(1.0, t.x(), t.y(), t.head<2>().squaredNorm());
     AtA += rows[i] * rows[i].transpose();
     Atb += peak[i]->tc * rows[i];
@@ -136,41 +129,29 @@ std::optional<DirectivityModel> estimateDirectivity(const std::vector<Observatio
     ss += r * r;
   }
   const Eigen::Matrix4d cov = AtA_inv * (ss / std::max(1, m - 4));
-  const Eigen::Vector3d est = curvatureAndAxis(beta);
-  if (!std::isfinite(est(0)) || !(est(0) > 0)) return std::nullopt;
-  // Delta method: the gradient of a(beta) by central differences, steps a millionth of each
-  // coefficient's standard error (a is smooth there: c > 0, b2 < 0).
-  Eigen::Vector4d g = Eigen::Vector4d::Zero();
-  for (int k = 0; k < 4; ++k) {
-    const double h = 1e-6 * std::max(std::sqrt(cov(k, k)), 1e-12 * std::abs(beta(k)) + 1e-300);
-    Eigen::Vector4d up = beta, dn = beta;
-    up(k) += h;
-    dn(k) -= h;
-    g(k) = (curvatureAndAxis(up)(0) - curvatureAndAxis(dn)(0)) / (2.0 * h);
-  }
+  const CurvatureAndAxis est = curvatureAndAxis(beta);
+  if (!std::isfinite(est.a) || !(est.a > 0)) return std::nullopt;
   DirectivityModel out;
   out.profiles = m;
-  out.a = est(0);
-  out.a_sigma = std::sqrt(std::max(0.0, g.dot(cov * g)));
+  out.a = est.a;
+  out.a_sigma = std::sqrt(std::max(0.0, est.grad_a.dot(cov * est.grad_a)));
   if (!(out.a > 2.0 * out.a_sigma)) return std::nullopt;
   // The axis: the mean image orientation turned by theta0 about its own x and y.
-  const Eigen::Vector3d theta0(est(1), est(2), 0.0);
+  const Eigen::Vector3d theta0(est.theta0.x(), est.theta0.y(), 0.0);
   out.base_R_axis_image =
       R_mean * (theta0.norm() > 0 ? Eigen::AngleAxisd(theta0.norm(), theta0.normalized()).matrix()
                                   : Eigen::Matrix3d::Identity());
   return out;
 }
 
-DirectivityCorrection directivityShifts(const DirectivityModel& model,
-                                        const std::vector<Observation>& obs,
-                                        const Eigen::Matrix3d& tool_R_image) {
-  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
+DirectivityCorrection shiftsFor(const DirectivityModel& model, const std::vector<Observation>& obs,
+                                const Peaks& peak, const Eigen::Matrix3d& tool_R_image) {
   DirectivityCorrection out;
   out.model = model;
   out.y_mm.assign(obs.size(), 0.0);
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (!peak[i]) continue;
-    const Eigen::Vector3d tilt = imageTilt(obs[i], tool_R_image, model.base_R_axis_image);
+    const Eigen::Vector3d tilt = imageRotationFrom(obs[i], tool_R_image, model.base_R_axis_image);
     const double z = std::max(1.0, obs[i].p_image.z());
     const double S = std::max(kDirectivityAtCutoff, 1.0 - model.a * tilt.head<2>().squaredNorm());
     const double sb = peak[i]->sigma_mm;
@@ -178,20 +159,32 @@ DirectivityCorrection directivityShifts(const DirectivityModel& model,
     out.largest_mm = std::max(out.largest_mm, std::abs(out.y_mm[i]));
   }
   out.text = "directivity correction (S = 1 - a theta^2, a = " + fixed(model.a, 2) +
-             " /rad^2, " +
-             (model.profiles > 0
-                  ? "sigma " + fixed(model.a_sigma, 2) + ", from " +
-                        std::to_string(model.profiles) + " peak TCs"
-                  : std::string("the paper's directivity, assumed")) +
-             "; AE moved off the image plane by up to " + fixed(out.largest_mm, 3) + " mm)";
+             " /rad^2, sigma " + fixed(model.a_sigma, 2) + ", from " +
+             std::to_string(model.profiles) +
+             " peak TCs; AE moved off the image plane by up to " + fixed(out.largest_mm, 3) +
+             " mm)";
   return out;
+}
+
+}  // namespace
+
+std::optional<DirectivityModel> estimateDirectivity(const std::vector<Observation>& obs,
+                                                    const Eigen::Matrix3d& tool_R_image) {
+  return fitDirectivity(obs, usableProfilePeaks(obs), tool_R_image);
+}
+
+DirectivityCorrection directivityShifts(const DirectivityModel& model,
+                                        const std::vector<Observation>& obs,
+                                        const Eigen::Matrix3d& tool_R_image) {
+  return shiftsFor(model, obs, usableProfilePeaks(obs), tool_R_image);
 }
 
 std::optional<DirectivityCorrection> estimateDirectivityCorrection(
     const std::vector<Observation>& obs, const Eigen::Matrix3d& tool_R_image) {
-  const std::optional<DirectivityModel> model = estimateDirectivity(obs, tool_R_image);
+  const Peaks peak = usableProfilePeaks(obs);  // fitted once for both steps
+  const std::optional<DirectivityModel> model = fitDirectivity(obs, peak, tool_R_image);
   if (!model) return std::nullopt;
-  DirectivityCorrection out = directivityShifts(*model, obs, tool_R_image);
+  DirectivityCorrection out = shiftsFor(*model, obs, peak, tool_R_image);
   if (out.largest_mm < kDirectivityMinShiftMm) return std::nullopt;
   return out;
 }

@@ -15,6 +15,8 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
+#include "aecal/core/closed_form.hpp"  // detail::projectToSO3
+#include "aecal/core/se3.hpp"
 #include "scaled_normal.hpp"
 
 namespace aecal {
@@ -207,6 +209,20 @@ Observability assessDesign(std::size_t count, const std::vector<double>& singula
 }
 
 }  // namespace detail
+
+Eigen::Matrix3d meanImageRotation(const std::vector<Observation>& observations,
+                                  const Eigen::Matrix3d& tool_R_image) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const auto& o : observations) sum += o.base_T_tool.linear() * tool_R_image;
+  return detail::projectToSO3(sum);
+}
+
+Eigen::Vector3d imageRotationFrom(const Observation& observation,
+                                  const Eigen::Matrix3d& tool_R_image,
+                                  const Eigen::Matrix3d& base_R_reference_image) {
+  return so3::log(Eigen::Matrix3d(base_R_reference_image.transpose() *
+                                  observation.base_T_tool.linear() * tool_R_image));
+}
 
 Observability assessObservability(const std::vector<Observation>& observations, bool estimate_scale,
                                   const ObservabilityOptions& opt) {

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include <fmt/core.h>
-#include <Eigen/SVD>
 
 #include "aecal/core/error.hpp"
+#include "aecal/core/observability.hpp"
 #include "aecal/core/pose_source.hpp"
 #include "aecal/core/se3.hpp"
 #include "html.hpp"
@@ -150,20 +150,10 @@ std::vector<Eigen::Vector3d> rotationsAboutImageAxesRad(
     const std::vector<Observation>& observations, const Eigen::Isometry3d& tool_T_image) {
   std::vector<Eigen::Vector3d> out;
   if (observations.empty()) return out;
-  std::vector<Eigen::Matrix3d> R;
-  R.reserve(observations.size());
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-  for (const auto& o : observations) {
-    R.push_back(o.base_T_tool.linear() * tool_T_image.linear());
-    sum += R.back();
-  }
-  // Chordal L2 mean: the rotation nearest (Frobenius) to the sum, U diag(1, 1, det(U V^T)) V^T.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  const Eigen::Matrix3d mean = svd.matrixU() * D * svd.matrixV().transpose();
-  out.reserve(R.size());
-  for (const auto& Ri : R) out.push_back(so3::log(Eigen::Matrix3d(mean.transpose() * Ri)));
+  const Eigen::Matrix3d mean = meanImageRotation(observations, tool_T_image.linear());
+  out.reserve(observations.size());
+  for (const auto& o : observations)
+    out.push_back(imageRotationFrom(o, tool_T_image.linear(), mean));
   return out;
 }
 

@@ -200,7 +200,7 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   const Eigen::Matrix3d R_image = at.tool_T_image.linear();
   const Eigen::Matrix3d Rbar = meanImageRotation(obs, R_image);
   std::vector<Eigen::Vector3d> tilt(n);
-  for (std::size_t i = 0; i < n; ++i) tilt[i] = imageTilt(obs[i], R_image, Rbar);
+  for (std::size_t i = 0; i < n; ++i) tilt[i] = imageRotationFrom(obs[i], R_image, Rbar);
   const double sigma_mean = sigma_sum / md;
   // The AE's relative sensitivity at each observation: its fitted peak TC over the collection's
   // largest (the brightest observation faces the AE), at least the sensitivity at the cut-off.

@@ -45,18 +45,9 @@ std::optional<TcProfilePeak> fitTcProfile(const std::vector<TcSample>& profile);
 /// out, as are observations without a profile.
 std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<Observation>& obs);
 
-/// The chordal mean of the image orientations base_R_tool tool_R_image over `obs`.
-Eigen::Matrix3d meanImageRotation(const std::vector<Observation>& obs,
-                                  const Eigen::Matrix3d& tool_R_image);
-
-/// The observation's image orientation against `base_R_reference_image`, as a rotation vector
-/// in that frame: x is the tilt about image x, (x, y) the beam's tilt from its direction.
-Eigen::Vector3d imageTilt(const Observation& ob, const Eigen::Matrix3d& tool_R_image,
-                          const Eigen::Matrix3d& base_R_reference_image);
-
 /// The AE's sensitivity S(theta) = 1 - a theta^2 about its axis (the lowest even term of a
 /// smooth directivity), theta the beam's tilt from the image orientation `base_R_axis_image`,
-/// whose beam (image z) points along the axis.
+/// whose beam (image z) points along the axis (tilts as imageRotationFrom, observability.hpp).
 struct DirectivityModel {
   double a = 0, a_sigma = 0;  ///< the curvature [1/rad^2] and its standard error
   int profiles = 0;           ///< peak TCs it was fitted to (0: assumed, not fitted)

@@ -100,6 +100,19 @@ Observability assessDesign(std::size_t count, const std::vector<double>& singula
 
 }  // namespace detail
 
+/// The chordal mean of the image orientations R_i = base_R_tool tool_R_image over
+/// `observations`: the rotation nearest (Frobenius) to their sum. With tool_R_image = I, the
+/// mean tool orientation.
+Eigen::Matrix3d meanImageRotation(const std::vector<Observation>& observations,
+                                  const Eigen::Matrix3d& tool_R_image);
+
+/// The observation's image orientation against `base_R_reference_image`, as the rotation vector
+/// so3::log(R_ref^T R_i) in that frame's axes: x is the tilt about image x, (x, y) the beam's
+/// tilt from the reference beam direction.
+Eigen::Vector3d imageRotationFrom(const Observation& observation,
+                                  const Eigen::Matrix3d& tool_R_image,
+                                  const Eigen::Matrix3d& base_R_reference_image);
+
 /// Whether the closed-form design of `observations` determines X and P, and if not, why.
 ///
 /// Observable iff sigma_min / sigma_max of the column-scaled 3N x 12 design (see the file
