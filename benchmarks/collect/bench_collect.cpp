@@ -116,6 +116,10 @@ class MeteredAe final : public AeSensor {
     return r;
   }
   std::string name() const override { return m_.world.ae().name(); }
+  bool supportsSensitivity() const override { return m_.world.ae().supportsSensitivity(); }
+  SensitivityRange sensitivityRange() const override { return m_.world.ae().sensitivityRange(); }
+  void setSensitivity(double level) override { m_.world.ae().setSensitivity(level); }
+  std::optional<double> sensitivity() const override { return m_.world.ae().sensitivity(); }
 
  private:
   Meter& m_;
@@ -162,6 +166,10 @@ RunStats runOnce(const Protocol& protocol, const std::string& strategy, std::uin
     opt.search.fast_sweep_sd_mm = std::atof(sd);
   if (std::getenv("AECAL_BENCH_GREEDY_ORDER")) opt.shortest_tour = false;
   if (std::getenv("AECAL_BENCH_NO_BLEND")) opt.blend_approach = false;
+  // The AE board's setting as `aecal collect --ae-sensitivity` takes it (default: off, the
+  // power-on setting; fixed:14 is a gain of 2 on the simulator, docs/simulator.md).
+  if (const char* mode = std::getenv("AECAL_BENCH_SENSITIVITY"))
+    opt.ae_sensitivity = collect::parseSensitivityMode(mode);
   const aecal::benchmarks::RunJournal journal_file(
       dir / fmt::format("bench-{}-{}-{}.jsonl", protocol.name, strategy, seed));
   const auto wall0 = std::chrono::steady_clock::now();

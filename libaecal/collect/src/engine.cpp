@@ -72,6 +72,7 @@ struct Collector::Impl {
   std::unique_ptr<MidPlaneSearch> search;
   std::vector<JournalObservation> recorded;
   std::optional<CalibrationResult> estimate;
+  bool planning_from_estimate = false;  ///< `frame` is an online estimate's (updateEstimate)
   std::size_t fixed_targets = 0;  ///< targets of the protocol itself (before any were chosen)
   std::vector<int> skipped;       ///< targets given up on (the journal's "skip" lines)
   std::optional<std::size_t> current_target;  ///< the target being collected
@@ -100,7 +101,7 @@ struct Collector::Impl {
   bool feasible(const ProtocolTarget& target, const Eigen::Isometry3d& now) const {
     try {
       const Eigen::Isometry3d goal = planTargetPose(frame, target);
-      const double gap = gaps.gap(target.ae_xz_mm.y(), opt);
+      const double gap = gaps.gap(target.ae_xz_mm.y(), opt, sweeps(opt.search));
       for (const double g : {gap, opt.adjust_gap_mm}) {
         const Eigen::Isometry3d start = searchStartPose(goal, frame.tool_T_image, g);
         Eigen::Isometry3d from = now;
@@ -141,11 +142,14 @@ struct Collector::Impl {
   }
 
   // ---- motion ----------------------------------------------------------------------------
+  /// Does the search start with a sweep on this robot?
+  bool sweeps(const SearchOptions& search_options) const {
+    return search->sweepsFirst(search_options, dev.robot().supportsStartMove());
+  }
   /// Does the approach blend into the search after it (CollectOptions::blend_approach)? When
   /// the search starts with a sweep, which reads while the arm moves and so needs no settle.
   bool blendApproach(const SearchOptions& search_options) const {
-    return opt.blend_approach && dev.robot().supportsStartMove() &&
-           search->sweepsFirst(search_options, dev.robot().supportsStartMove());
+    return opt.blend_approach && dev.robot().supportsStartMove() && sweeps(search_options);
   }
 
   /// Safe approach: the moves of ApproachPlanner::moves(), each checked and sent; `blend`: each
@@ -225,6 +229,10 @@ struct Collector::Impl {
     return *out.peak_mm;
   }
   static constexpr double kMaxPeakShiftMm = 0.3;
+  /// An online estimate plans the next targets once its largest corner 1-sigma is below this
+  /// [mm]: a 2.5-sigma error of the predicted AE then stays within the paper's 5 mm adjust
+  /// gap, from which a search that missed is retried (docs/collect.md "The workflow").
+  static constexpr double kPlanningCornerSigmaMm = 2.0;
   /// Searches repeated with another AE sensitivity before a "not found" pause (auto): from the
   /// nominal setting, 4 steps up twice reach the simulator's maximum (docs/collect.md).
   static constexpr int kSensitivityRetries = 4;
@@ -410,7 +418,7 @@ struct Collector::Impl {
     reporter.setTarget(recorded.size() + 1, target.label);
     const double t0 = clock.nowS();
     const double depth = target.ae_xz_mm.y();
-    double gap = gaps.gap(depth, opt);
+    double gap = gaps.gap(depth, opt, sweeps(opt.search));
     SearchOptions search_options = opt.search;
     search_options.fast_sigma_hint_mm = gaps.sigmaHint(depth);
     search_options.expected_peak_mm = gap;
@@ -452,7 +460,7 @@ struct Collector::Impl {
     JournalObservation jo =
         makeObservation(static_cast<int>(k), sr, target.label, t1 - t0, clock.nowS() - t1);
     jo.cost.gap_mm = gap;
-    jo.cost.estimate_used = estimate.has_value();
+    jo.cost.estimate_used = planning_from_estimate;
     journal.writeObservation(jo);
     recorded.push_back(std::move(jo));
     gaps.learn(depth, std::abs(sr.outcome.peak_mm.value_or(sr.outcome.s_best_mm) - gap),
@@ -469,14 +477,22 @@ struct Collector::Impl {
     for (const auto& r : recorded) obs.push_back(r.observation);
     std::optional<CalibrationResult> e = estimateCalibration(obs, opt.probe);
     if (!e) return;
-    // Trust it for planning only if it explains the data (a few mm at worst).
+    // Trust it only if it explains the data (a few mm at worst).
     const double worst = e->residuals_mm.empty()
                              ? 0.0
                              : *std::max_element(e->residuals_mm.begin(), e->residuals_mm.end());
     if (!(worst < 3.0)) return;
     estimate = std::move(e);
-    frame.tool_T_image = estimate->tool_T_image;
-    frame.P_base = estimate->P_base;
+    // Plan with it only if it is also sure of itself: a few observations from similar poses
+    // can be explained by an X that is not determined (seen on the simulator: 5 observations,
+    // residuals under 0.1 mm, a largest corner 1-sigma of 16 mm, X 11 mm and 34 deg from the
+    // teach's; the next target's AE then lay 15 mm off in the image and was never lit).
+    if (!estimate->corner_sigma_mm ||
+        estimate->corner_sigma_mm->maxCoeff() < kPlanningCornerSigmaMm) {
+      frame.tool_T_image = estimate->tool_T_image;
+      frame.P_base = estimate->P_base;
+      planning_from_estimate = true;
+    }
     journal.writeEstimate(recorded.size(), estimate->tool_T_image, estimate->corner_sigma_mm,
                           clock.nowS());
     report(Phase::Estimating);  // show the new sigma now, not one observation late

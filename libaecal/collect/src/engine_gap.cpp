@@ -17,12 +17,13 @@ double GapModel::sigmaHint(double depth_mm) const {
   return best;
 }
 
-double GapModel::gap(double depth_mm, const CollectOptions& opt) const {
+double GapModel::gap(double depth_mm, const CollectOptions& opt, bool sweeping) const {
   if (!opt.adaptive_gap || misses_mm_.empty()) return opt.adjust_gap_mm;
   const double worst = *std::max_element(misses_mm_.begin(), misses_mm_.end());
   const double hint = sigmaHint(depth_mm);
   const double sigma = hint > 0 ? hint : opt.search.fast_beam_sigma_mm;
-  return std::clamp(std::sqrt(2.0) * sigma + opt.adaptive_gap_factor * worst,
+  const double flank = sweeping ? opt.search.fast_sweep_flank_sigmas : std::sqrt(2.0);
+  return std::clamp(flank * sigma + opt.adaptive_gap_factor * worst,
                     opt.adaptive_gap_min_mm, opt.adjust_gap_mm);
 }
 

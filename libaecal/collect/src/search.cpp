@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <Eigen/Dense>
 
+#include "aecal/core/directivity.hpp"  // counterCeilingTc
 #include "aecal/core/error.hpp"
 
 namespace aecal::collect {
@@ -94,7 +95,7 @@ void validate(const SearchOptions& o) {
       o.paper_reads_per_sample < 1 || o.fast_reads_per_sample < 1 || !(o.fast_beam_sigma_mm > 0) ||
       !(o.fast_accept_mm > 0) || !(o.fast_recommand_mm > 0) || o.fast_sigma_hint_mm < 0 ||
       o.fast_max_samples < 3 || !(o.paper_last_halved_step_mm > 0) || !(o.fast_fit_floor_tc >= 0) ||
-      o.fast_dark_reads < 0 || !(o.fast_sweep_sd_mm > 0) ||
+      o.fast_dark_reads < 0 || !(o.fast_sweep_sd_mm > 0) || !(o.fast_sweep_flank_sigmas > 0) ||
       !(o.fast_sweep_min_speed_mm_per_s > 0) ||
       !(o.fast_sweep_max_speed_mm_per_s >= o.fast_sweep_min_speed_mm_per_s) ||
       !(o.fast_prior_peak_tc > 0) || o.fast_max_sweeps < 1 || !(o.expected_peak_mm >= 0)) {
@@ -115,9 +116,13 @@ std::vector<AxisSample> SearchAxis::sweep(
 }
 
 GaussianFit fitGaussian(const std::vector<AxisSample>& samples, double sigma_prior_mm) {
+  // Samples at the counter's ceiling only say the TC is above it (core/directivity.hpp).
+  std::vector<double> tcs;
+  for (const auto& s : samples) tcs.push_back(s.tc);
+  const double ceiling = counterCeilingTc(tcs);
   std::vector<AxisSample> lit;
   for (const auto& s : samples)
-    if (s.tc > 0) lit.push_back(s);
+    if (s.tc > 0 && s.tc < ceiling) lit.push_back(s);
   GaussianFit fit;
   if (lit.size() < 2) return fit;
   // Centre s for conditioning: the fit is exact for any shift.
@@ -441,6 +446,7 @@ SearchOutcome FastSearch::sweepSearch(SearchAxis& axis, const SearchOptions& opt
                         : sigma_mm_ > 0            ? sigma_mm_
                                                    : opt.fast_beam_sigma_mm;
   const double sd_goal = opt.fast_sweep_sd_mm;
+  const double flank = opt.fast_sweep_flank_sigmas;
   auto lit = [&](const AxisSample& a) { return a.tc > 0 && a.tc >= opt.fast_fit_floor_tc; };
   // v = f sqrt(2 pi) A sd^2 / sigma (SearchOptions::fast_sweep_sd_mm).
   auto speedFor = [&](double peak, double sigma) {
@@ -458,9 +464,8 @@ SearchOutcome FastSearch::sweepSearch(SearchAxis& axis, const SearchOptions& opt
   };
   // Confident: a three-parameter fit within sd_goal, lit samples on both flanks (beyond half a
   // width from the peak, within 2.2 widths: further out they weigh nothing) and a sane width.
-  auto confident = [&](const GaussianFit& f, const std::vector<AxisSample>& extra,
-                       double slack = 1.0) {
-    if (!f.ok || !(f.mu_sd_mm > 0) || f.mu_sd_mm > slack * sd_goal) return false;
+  auto confident = [&](const GaussianFit& f, const std::vector<AxisSample>& extra) {
+    if (!f.ok || !(f.mu_sd_mm > 0) || f.mu_sd_mm > sd_goal) return false;
     if (f.sigma_mm < 0.4 * sigma0 || f.sigma_mm > 3.0 * sigma0) return false;
     bool below = false, above = false;
     auto look = [&](const AxisSample& a) {
@@ -494,7 +499,7 @@ SearchOutcome FastSearch::sweepSearch(SearchAxis& axis, const SearchOptions& opt
         if (lit(a)) last_lit = a.s_mm;
       if (std::isfinite(last_lit) && last.s_mm - last_lit > 3.0 * sigma0) return false;
       const GaussianFit f = fitOf(sw);
-      return !(confident(f, sw) && last.s_mm > f.mu_mm + 1.5 * f.sigma_mm);
+      return !(confident(f, sw) && last.s_mm > f.mu_mm + flank * f.sigma_mm);
     });
     append(v);
     if (!v.empty()) here = v.back().s_mm;
@@ -517,11 +522,11 @@ SearchOutcome FastSearch::sweepSearch(SearchAxis& axis, const SearchOptions& opt
     out.message = notFoundMessage(out, opt.limit_mm);
     return out;
   }
-  // 2. Back and forth through the beam until the fit is confident.
-  // A pass that saw the whole beam is kept when its fit is within 1.5 times the goal: another
-  // pass costs a program start and a second crossing for a sqrt(2) smaller deviation.
+  // 2. Back and forth through the beam until the fit is confident. Every search meets the goal:
+  // keeping a first pass within 1.5 times it saved 0.3 s per observation but left a tail of
+  // searches 1.5 times as uncertain, which set the worst case (docs/collect.md).
   GaussianFit fit = fitOf({});
-  while (!confident(fit, {}, out.moves == 1 ? 1.5 : 1.0) && out.moves < opt.fast_max_sweeps) {
+  while (!confident(fit, {}) && out.moves < opt.fast_max_sweeps) {
     double centre, sigma, peak;
     if (fit.ok) {
       centre = fit.mu_mm;
@@ -540,7 +545,7 @@ SearchOutcome FastSearch::sweepSearch(SearchAxis& axis, const SearchOptions& opt
       const GaussianFit f = fitOf(sw);
       if (!confident(f, sw)) return true;
       const double past = here > centre ? f.mu_mm - sw.back().s_mm : sw.back().s_mm - f.mu_mm;
-      return past < 1.5 * f.sigma_mm;
+      return past < flank * f.sigma_mm;
     });
     append(v);
     if (!v.empty()) here = v.back().s_mm;

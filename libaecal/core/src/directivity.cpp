@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -23,11 +24,21 @@ std::string fixed(double v, int decimals) {
 
 }  // namespace
 
+double counterCeilingTc(const std::vector<double>& tcs) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const double tc : tcs) top = std::max(top, tc);
+  const auto at_top = std::count(tcs.begin(), tcs.end(), top);
+  return at_top >= 3 ? top : std::numeric_limits<double>::infinity();
+}
+
 std::optional<TcProfilePeak> fitTcProfile(const std::vector<TcSample>& profile) {
+  std::vector<double> tcs;
+  for (const TcSample& t : profile) tcs.push_back(t.tc);
+  const double ceiling = counterCeilingTc(tcs);
   double wsum = 0, s0 = 0;
   std::vector<const TcSample*> lit;
   for (const TcSample& t : profile)
-    if (t.tc >= kProfileFloorTc) {
+    if (t.tc >= kProfileFloorTc && t.tc < ceiling) {
       lit.push_back(&t);
       wsum += t.tc;
       s0 += t.tc * t.y_mm;
@@ -63,6 +74,25 @@ std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<O
     if (peak[i] && !(std::abs(peak[i]->mu_mm) <= 2.0 * peak[i]->sigma_mm)) peak[i].reset();
   }
   return peak;
+}
+
+std::vector<bool> atCommonSensitivity(const std::vector<Observation>& obs,
+                                      const std::vector<std::optional<TcProfilePeak>>& peaks) {
+  std::vector<bool> out(obs.size(), false);
+  std::size_t best = 0, best_count = 0;
+  for (std::size_t i = 0; i < obs.size() && i < peaks.size(); ++i) {
+    if (!peaks[i]) continue;
+    std::size_t count = 0;
+    for (std::size_t j = 0; j < obs.size() && j < peaks.size(); ++j)
+      count += peaks[j] && obs[j].ae_sensitivity == obs[i].ae_sensitivity ? 1 : 0;
+    if (count > best_count) {
+      best = i;
+      best_count = count;
+    }
+  }
+  for (std::size_t i = 0; i < obs.size() && i < peaks.size(); ++i)
+    out[i] = best_count > 0 && peaks[i] && obs[i].ae_sensitivity == obs[best].ae_sensitivity;
+  return out;
 }
 
 namespace {
@@ -102,9 +132,10 @@ std::optional<DirectivityModel> fitDirectivity(const std::vector<Observation>& o
   Eigen::Matrix4d AtA = Eigen::Matrix4d::Zero();
   Eigen::Vector4d Atb = Eigen::Vector4d::Zero();
   std::vector<Eigen::Vector4d> rows(obs.size(), Eigen::Vector4d::Zero());
+  const std::vector<bool> fitted = atCommonSensitivity(obs, peak);
   int m = 0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    if (!peak[i]) continue;
+    if (!fitted[i]) continue;
     const Eigen::Vector3d t = imageRotationFrom(obs[i], tool_R_image, R_mean);
     rows[i] = Eigen::Vector4d(1.0, t.x(), t.y(), t.head<2>().squaredNorm());
     AtA += rows[i] * rows[i].transpose();
@@ -124,7 +155,7 @@ std::optional<DirectivityModel> fitDirectivity(const std::vector<Observation>& o
   if (!(beta(3) < 0)) return std::nullopt;  // no peak towards an axis
   double ss = 0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    if (!peak[i]) continue;
+    if (!fitted[i]) continue;
     const double r = peak[i]->tc - rows[i].dot(beta);
     ss += r * r;
   }

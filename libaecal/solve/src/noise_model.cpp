@@ -202,11 +202,16 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   std::vector<Eigen::Vector3d> tilt(n);
   for (std::size_t i = 0; i < n; ++i) tilt[i] = imageRotationFrom(obs[i], R_image, Rbar);
   const double sigma_mean = sigma_sum / md;
-  // The AE's relative sensitivity at each observation: its fitted peak TC over the collection's
-  // largest (the brightest observation faces the AE), at least the sensitivity at the cut-off.
-  double tc_top = 0;
-  for (const auto& p : peak)
-    if (p) tc_top = std::max(tc_top, p->tc);
+  // The AE's relative sensitivity at each observation: its fitted peak TC over the largest read
+  // at the same board setting (the brightest observation faces the AE; TCs at another setting
+  // do not compare, directivity.hpp atCommonSensitivity), at least the sensitivity at the
+  // cut-off.
+  auto tcTop = [&](std::size_t i) {
+    double top = 0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (peak[j] && obs[j].ae_sensitivity == obs[i].ae_sensitivity) top = std::max(top, peak[j]->tc);
+    return top;
+  };
   const double k_dir = 2.0 * kPaperDirectivityA;
 
   // Each pattern: the elevational offsets a_i [mm] for sigma 1 of its parameter.
@@ -224,9 +229,9 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
                                 1.0 - corrected->model.a * tilt[i].head<2>().squaredNorm());
       kappa = 2.0 * corrected->model.a_sigma * sb * sb / (zi * S);
     } else {
-      const double rel = peak[i] && tc_top > 0
-                             ? std::clamp(peak[i]->tc / tc_top, kDirectivityAtCutoff, 1.0)
-                             : 1.0;
+      const double tc_top = peak[i] ? tcTop(i) : 0.0;
+      const double rel = tc_top > 0 ? std::clamp(peak[i]->tc / tc_top, kDirectivityAtCutoff, 1.0)
+                                    : 1.0;
       kappa = k_dir * sb * sb / (zi * rel);
     }
     a_dir[i] = kappa * tilt[i].x();

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "aecal/collect/search.hpp"
+#include "aecal/core/directivity.hpp"
 #include "aecal/core/error.hpp"
 
 using namespace aecal::collect;
@@ -77,6 +78,31 @@ TEST_CASE("fitGaussian with two samples uses the width prior", "[collect][search
   CHECK_FALSE(fitGaussian({{0.0, 0.0, 1}, {1.0, 10.0, 1}}, 0.6).ok);
   // Increasing log TC with positive curvature has no peak.
   CHECK_FALSE(fitGaussian({{0, 1, 1}, {1, 2, 1}, {2, 8, 1}}, 0.6).ok);
+}
+
+TEST_CASE("fitGaussian leaves out a counter saturated at the beam top", "[collect][search]") {
+  // A beam of peak 400 counts read by a counter that stops at 255 (the simulator's
+  // ae.tc_saturation, docs/simulator.md): 7 samples read 255, and the sweep stopped 1.5 widths
+  // past the peak, so the flat top would pull a fit of every sample towards the near side.
+  // Below the ceiling the samples are exact: the fit is exact to rounding.
+  const double mu = 2.0, sigma = 0.8, A = 400, ceiling = 255;
+  std::vector<AxisSample> s;
+  int at_ceiling = 0;
+  for (double x = mu - 2.5 * sigma; x <= mu + 1.5 * sigma; x += 0.2) {
+    const double tc = std::min(ceiling, A * std::exp(-(x - mu) * (x - mu) / (2 * sigma * sigma)));
+    at_ceiling += tc == ceiling ? 1 : 0;
+    s.push_back({x, tc, 1});
+  }
+  REQUIRE(at_ceiling >= 3);
+  const GaussianFit f = fitGaussian(s, 0.6);
+  REQUIRE(f.ok);
+  CHECK(f.mu_mm == Approx(mu).margin(1e-9));
+  CHECK(f.sigma_mm == Approx(sigma).margin(1e-9));
+  CHECK(f.peak_tc == Approx(A).epsilon(1e-9));
+  // The rule: the largest value read at least 3 times; twice is counting noise's coincidence.
+  CHECK(aecal::counterCeilingTc({12, 255, 255, 255, 40}) == 255);
+  CHECK(std::isinf(aecal::counterCeilingTc({12, 250, 250, 40})));
+  CHECK(std::isinf(aecal::counterCeilingTc({})));
 }
 
 TEST_CASE("both strategies find the exact peak of a noise-free beam", "[collect][search]") {

@@ -191,3 +191,67 @@ TEST_CASE("journal: chosen targets must come in order, and undo withdraws an obs
   CHECK_THROWS_AS(readJournal(path), ParseError);
   fs::remove(path);
 }
+
+namespace {
+
+/// Asked once: notes the run's estimate and the frame planning uses, then ends the run.
+class PlanningWitness final : public TargetSource {
+ public:
+  std::optional<ProtocolTarget> next(const TargetContext& c) override {
+    if (!asked) {
+      asked = true;
+      if (c.estimate && c.estimate->corner_sigma_mm) {
+        sigma_mm = c.estimate->corner_sigma_mm->maxCoeff();
+        plans_with_estimate =
+            (c.frame.tool_T_image.matrix() - c.estimate->tool_T_image.matrix()).norm() == 0.0;
+      }
+    }
+    return std::nullopt;
+  }
+  std::size_t budget() const override { return 0; }
+  std::string stopReason() const override { return "witnessed"; }
+  bool asked = false;
+  double sigma_mm = -1;
+  bool plans_with_estimate = false;
+};
+
+/// Five targets turned by `deg` about image x or y (or not at all) at five AE positions.
+Protocol fiveNear(double deg) {
+  Protocol p;
+  p.name = "five-near";
+  const double r = deg * M_PI / 180.0;
+  const std::vector<Eigen::Vector3d> rot = {
+      {r, 0, 0}, {-r, 0, 0}, {0, r, 0}, {0, -r, 0}, {0, 0, 0}};
+  const std::vector<Eigen::Vector2d> xz = {{-10, 14}, {10, 14}, {-8, 30}, {8, 30}, {0, 22}};
+  for (std::size_t k = 0; k < 5; ++k)
+    p.targets.push_back(ProtocolTarget{rot[k], xz[k], "near" + std::to_string(k)});
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("an online estimate plans the next targets only once it is sure of itself",
+          "[collect][engine][sim][target_source]") {
+  // Five searches turned by 2.5 deg explain the data with an X the estimate is unsure of (a
+  // largest corner 1-sigma above the engine's 2 mm planning limit); turned by 15 deg, sure of
+  // (below it). Either way the run has an estimate; only the sure one plans.
+  for (const auto& [deg, sure] : {std::pair{2.5, false}, std::pair{15.0, true}}) {
+    sim::World world(aecal::test::seededSimConfig(31));
+    auto witness = std::make_shared<PlanningWitness>();
+    CollectOptions opt = optionsFor(world);
+    opt.target_source = witness;
+    const Protocol protocol = fiveNear(deg);
+    const fs::path path = scratch("witness.jsonl");
+    JournalWriter journal =
+        JournalWriter::create(path, protocol, world.teach(), opt.probe, "fast", {});
+    Collector c(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt, journal);
+    const CollectReport rep = c.run(nullptr, [](const Progress&) {});
+    INFO(deg << " deg: " << rep.message << "; largest corner sigma " << witness->sigma_mm);
+    REQUIRE(rep.status == Status::Completed);
+    REQUIRE(witness->asked);
+    REQUIRE(witness->sigma_mm > 0);
+    CHECK((witness->sigma_mm < 2.0) == sure);
+    CHECK(witness->plans_with_estimate == sure);
+    fs::remove(path);
+  }
+}

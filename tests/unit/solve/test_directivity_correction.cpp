@@ -3,11 +3,14 @@
 // amount the TC profiles themselves predict. Here the data are made so: every observation's
 // AE truly sits at the y the paper's directivity gives its tilt, and its profile (recorded on
 // its TC peak) has the peak TC that directivity gives.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include <catch2/catch.hpp>
 
+#include "aecal/core/directivity.hpp"
+#include "aecal/core/observability.hpp"
 #include "aecal/solve/pipeline.hpp"
 #include "aecal_test/synthetic.hpp"
 
@@ -140,4 +143,38 @@ TEST_CASE("no directivity correction where the peak TCs show no directivity",
   REQUIRE(with.summary.converged);
   CHECK_THAT(with.summary.message, !Catch::Contains("directivity correction ("));
   CHECK((with.tool_T_image.matrix() - without.tool_T_image.matrix()).norm() < 1e-12);
+}
+
+TEST_CASE("the directivity fit compares peak TCs read at one board setting only",
+          "[pipeline][noise][midplane][directivity][sensitivity]") {
+  // The 15 most tilted observations read at a board setting with twice the gain (the
+  // simulator's 14 against its 10, docs/simulator.md), their peak TCs doubled: peaks that grow
+  // with the tilt. Fitted with the others they hide the directivity; the fit keeps the 35 read
+  // at the common setting, and a comes out as from those alone.
+  Made m = makeDirectional(23);
+  const Eigen::Matrix3d R = m.data.truth->tool_T_image.linear();
+  std::vector<Observation>& obs = m.data.observations;
+  const Eigen::Matrix3d R_mean = meanImageRotation(obs, R);
+  std::vector<std::pair<double, std::size_t>> by_tilt;
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    by_tilt.emplace_back(imageRotationFrom(obs[i], R, R_mean).head<2>().norm(), i);
+  std::sort(by_tilt.rbegin(), by_tilt.rend());
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    Observation& ob = obs[by_tilt[k].second];
+    const bool bright = k < 15;
+    ob.ae_sensitivity = bright ? 14.0 : 10.0;
+    if (bright)
+      for (TcSample& t : ob.tc_profile) t.tc *= 2;
+  }
+  const auto fitted = estimateDirectivity(obs, R);
+  REQUIRE(fitted);
+  CHECK(fitted->profiles == 35);
+  INFO("a " << fitted->a << " +- " << fitted->a_sigma << ", true " << kTrueA);
+  // 3 % amplitude noise on 35 peaks: a's standard error is the fit's own (delta method).
+  CHECK(std::abs(fitted->a - kTrueA) <= 3.0 * fitted->a_sigma);
+
+  // The same TCs with no setting recorded compare as one: the doubled peaks spoil the fit.
+  for (Observation& ob : obs) ob.ae_sensitivity.reset();
+  const auto mixed = estimateDirectivity(obs, R);
+  CHECK((!mixed || std::abs(mixed->a - kTrueA) > 3.0 * mixed->a_sigma));
 }

@@ -121,6 +121,13 @@ struct SearchOptions {
   /// under counting noise, read at frame rate f over the whole beam: var(mu) = v sigma /
   /// (f sqrt(2 pi) A), so v = f sqrt(2 pi) A sd^2 / sigma (A the peak TC, sigma the width).
   double fast_sweep_sd_mm = 0.04;
+  /// fast sweep: how far from the fitted peak, in beam widths, a sweep starts (the engine's
+  /// adjust gap) and ends [sigma]. The fit keeps TC >= fast_fit_floor_tc (10 counts), which at
+  /// a peak of 100-240 counts lies 2.1-2.5 sigma out; a sample's information about the peak
+  /// grows as u^2 exp(-u^2 / 2) (u in widths), largest at sqrt(2) and still 0.58 of that at 2.2.
+  /// Starting and stopping at 1.5 sigma instead left the fit with 1.6 times the variance the
+  /// sweep's speed was planned for (bench_collect, 50 seeds; docs/collect.md).
+  double fast_sweep_flank_sigmas = 2.2;
   double fast_sweep_min_speed_mm_per_s = 1.0;  ///< fast sweep: slowest sweep [mm/s]
   double fast_sweep_max_speed_mm_per_s = 8.0;  ///< fast sweep: fastest sweep [mm/s]
   /// fast sweep: peak TC assumed before a fit has measured one [counts] (low: a slow sweep).
@@ -209,7 +216,8 @@ class FastSearch final : public MidPlaneSearch {
   double peak_tc_ = 0;
 };
 
-/// Fit of a Gaussian to (s, TC) samples with TC > 0 by weighted least squares on log TC.
+/// Fit of a Gaussian to (s, TC) samples with TC > 0 by weighted least squares on log TC; samples
+/// at the counter's ceiling (counterCeilingTc, core/directivity.hpp) are left out.
 struct GaussianFit {
   bool ok = false;      ///< false with fewer than 2 lit samples or a non-negative curvature
   double mu_mm = 0;     ///< peak position [mm]

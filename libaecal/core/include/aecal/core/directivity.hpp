@@ -36,14 +36,30 @@ struct TcProfilePeak {
   double tc = 0;        ///< peak TC [counts]
 };
 constexpr double kProfileFloorTc = 10.0;
-/// nullopt: fewer than 3 distinct positions at or above the floor, or no peak (c >= 0).
+/// nullopt: fewer than 3 distinct positions at or above the floor and below the counter's
+/// ceiling (counterCeilingTc: those are left out too), or no peak (c >= 0).
 std::optional<TcProfilePeak> fitTcProfile(const std::vector<TcSample>& profile);
+
+/// The TC at which the board's counter saturated in these readings: their largest value when
+/// at least 3 of them read exactly it (a counter at its ceiling reads one value again and
+/// again; counting noise spreads a peak of 100 counts over +-10), else +infinity. Readings at
+/// the ceiling say only that the true TC is above it: the peak fits leave them out, and the
+/// flanks below it still place the peak (a frame's information on the peak is largest 1.4
+/// beam widths out and vanishes at the top).
+double counterCeilingTc(const std::vector<double>& tcs);
 
 /// Per observation, its profile's peak against the recorded pose, which is where the profile's
 /// positions are measured from (docs/formats.md). A fit more than 2 sigma from the recorded
 /// pose is not this search's peak (a second lobe, too few samples on one flank) and is left
 /// out, as are observations without a profile.
 std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<Observation>& obs);
+
+/// Peak TCs compare only at one board setting: the gain per setting is the board's own and
+/// not known here (docs/solvers.md "Directivity correction"). True where observation i's
+/// profile is usable and was read at the setting (Observation::ae_sensitivity, none counting as
+/// one setting) of most usable profiles; ties go to the setting seen first.
+std::vector<bool> atCommonSensitivity(const std::vector<Observation>& obs,
+                                      const std::vector<std::optional<TcProfilePeak>>& peaks);
 
 /// The AE's sensitivity S(theta) = 1 - a theta^2 about its axis (the lowest even term of a
 /// smooth directivity), theta the beam's tilt from the image orientation `base_R_axis_image`,
@@ -58,7 +74,8 @@ struct DirectivityModel {
 /// with 11-14 the covariance fell further than the error did.
 constexpr int kDirectivityMinProfiles = 20;
 
-/// a and the axis fitted to the usable profiles' peak TCs, peak = c (1 - a |theta - theta0|^2)
+/// a and the axis fitted to the usable profiles' peak TCs read at the common board setting
+/// (atCommonSensitivity), peak = c (1 - a |theta - theta0|^2)
 /// by least squares (linear in 1, theta_x, theta_y, theta^2 with theta the tilt from the
 /// collection's mean image orientation; theta0 the axis's tilt from it), a's standard error
 /// by the delta method. nullopt with fewer than kDirectivityMinProfiles usable profiles, a
