@@ -164,6 +164,7 @@ ResumeExtra resumeExtra(const CollectArgs& a) {
   }
   // Not journaled (a property of the bench's AE board, measured or not): given again.
   if (a.ae_latency_s) w.insert(w.end(), {"--ae-latency", fmt::format("{}", *a.ae_latency_s)});
+  if (a.sweep_sd_mm) w.insert(w.end(), {"--sweep-sd-mm", fmt::format("{}", *a.sweep_sd_mm)});
   if (!a.resume.empty()) {  // options that override the journal's devices must be given again
     const auto& h = a.hardware;
     if (!h.robot_host.empty()) w.insert(w.end(), {"--robot", h.robot_host});

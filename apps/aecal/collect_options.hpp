@@ -18,6 +18,7 @@
 #include "aecal/collect/engine.hpp"
 #include "aecal/core/error.hpp"
 #include "aecal/core/result.hpp"
+#include "aecal_cli/number_checks.hpp"
 #include "commands.hpp"
 #include "gate_cli.hpp"
 
@@ -49,6 +50,7 @@ struct CollectArgs {
   std::vector<int> skip_targets;  ///< --resume: targets to give up on (1-based)
   bool baud_given = false;        ///< --baud on this command line (else the journal's)
   std::optional<double> ae_latency_s;  ///< --ae-latency: CollectOptions::ae_latency_s
+  std::optional<double> sweep_sd_mm;   ///< --sweep-sd-mm: SearchOptions::fast_sweep_sd_mm
   aecal::GateCriteria gate;       ///< the quality gate's bounds (gate_cli.hpp)
 
   bool hardwareRequested() const {
@@ -174,6 +176,16 @@ inline void addCollectOptions(CLI::App* sub, CollectArgs& a) {
                   "paper's halving steps)")
       ->check(CLI::IsMember({"fast", "paper"}))
       ->capture_default_str();
+  sub->add_option("--sweep-sd-mm", a.sweep_sd_mm,
+                  "Fast search sweeping on a robot that reads while it moves: the peak fit's "
+                  "standard deviation from the counting noise every search must reach [mm]. "
+                  "Smaller is slower and holds the worst observation closer to the mid-plane: "
+                  "on the simulator's full protocol 0.04 (the default) takes 1.84 s per "
+                  "observation, and with a bright AE (gain 2) 0.03 keeps the worst of 4000 "
+                  "observations under 0.1 mm at 1.61 s (docs/benchmarks.md 'Collection'). Not "
+                  "journaled: the resume command a pause prints includes it")
+      ->type_name("MM")
+      ->check(aecal::cli::positiveNumber());
   sub->add_option("--ae-sensitivity", a.ae_sensitivity,
                   "Who sets the AE board's sensitivity: auto (raise it where TC is low or 0, "
                   "as at large angles, lower it near saturation; nothing on a board without "

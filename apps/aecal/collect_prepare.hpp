@@ -171,6 +171,18 @@ inline PreparedRun prepareRun(const CollectArgs& a, bool sim_requested) {
   r.opt.strategy =
       resuming ? contents->strategy : (r.manual ? collect::kManualStrategy : a.strategy);
   if (!r.manual) r.opt.applyStrategyPreset();
+  if (a.sweep_sd_mm) {
+    if (r.manual || r.opt.strategy != "fast")
+      throw aecal::InvalidArgument(fmt::format(
+          "--sweep-sd-mm belongs to the fast search's sweep; this run's strategy is '{}'",
+          r.opt.strategy));
+    if (!(*a.sweep_sd_mm <= 1.0))
+      throw aecal::InvalidArgument(fmt::format(
+          "--sweep-sd-mm {}: give the peak fit's deviation in mm, e.g. 0.03 (at most 1 mm: the "
+          "beam is about 1 mm wide)",
+          *a.sweep_sd_mm));
+    r.opt.search.fast_sweep_sd_mm = *a.sweep_sd_mm;
+  }
   try {
     r.opt.ae_sensitivity = collect::parseSensitivityMode(a.ae_sensitivity);
   } catch (const aecal::InvalidArgument& e) {

@@ -2,6 +2,7 @@
 // own checks printed their range as "0.000000 to 1797693134862315708145...000000", a 309-digit
 // number (issue 16). The shared check (apps/common/aecal_cli/number_checks.hpp) names the option
 // and what it wants. Each run is a parse error, well under 0.1 s.
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ TEST_CASE("a number option out of its range says what it wants, not a 309-digit 
        "--bootstrap: must be zero or a positive number, got '-1'"},
       {{"simulate", "--protocol", "quick", "--remounts", "-2"},
        "--remounts: must be zero or a positive number, got '-2'"},
+      {{"collect", "--sim", "--protocol", "quick", "--sweep-sd-mm", "0"},
+       "--sweep-sd-mm: must be a positive number, got '0'"},
   };
   for (const Case& c : cases) {
     const Run r = aecal(c.args);
@@ -44,4 +47,43 @@ TEST_CASE("a number option out of its range says what it wants, not a 309-digit 
   const Run ok = aecal({"solve", "missing.csv", "--robust-scale", "2.5", "--bootstrap", "0"});
   CHECK(ok.status == 1);
   CHECK_FALSE(contains(ok.err, "--robust-scale"));
+}
+
+namespace {
+
+/// "N TC reads per mid-plane search" from `aecal collect`'s summary line; -1 if absent.
+double readsPerSearch(const std::string& text) {
+  std::smatch m;
+  static const std::regex re("([0-9.]+) TC reads per mid-plane search");
+  return std::regex_search(text, m, re) ? std::stod(m[1]) : -1.0;
+}
+
+}  // namespace
+
+TEST_CASE("the fast sweep's goal is set by --sweep-sd-mm, which belongs to the fast search",
+          "[cli][numbers][collect]") {
+  Scratch dir;
+  // The same simulated world (seed 1) with the default goal (0.04 mm) and a smaller one: the
+  // sweep's speed goes as the goal squared (docs/collect.md "Search while moving"), (0.04 /
+  // 0.025)^2 = 2.6 times slower at 0.025 mm, so a search reads about that many more frames;
+  // 1.5 leaves room for the speed's clamps (1-8 mm/s) and the passes a fit takes.
+  const Run base = aecal({"collect", "--sim", "--protocol", "quick", "-o",
+                          (dir.path / "a" / "result.json").string()});
+  const Run fine = aecal({"collect", "--sim", "--protocol", "quick", "--sweep-sd-mm", "0.025",
+                          "-o", (dir.path / "b" / "result.json").string()});
+  INFO(base.out << base.err << fine.out << fine.err);
+  REQUIRE(base.status == 0);
+  REQUIRE(fine.status == 0);
+  REQUIRE(readsPerSearch(base.out) > 0);
+  CHECK(readsPerSearch(fine.out) > 1.5 * readsPerSearch(base.out));
+  // The paper's halving steps have no sweep to set, and a goal above the beam's width is not
+  // a deviation: both refused before anything runs, naming the option.
+  const Run paper = aecal({"collect", "--sim", "--protocol", "quick", "--strategy", "paper",
+                           "--sweep-sd-mm", "0.03", "-o", (dir.path / "c" / "result.json").string()});
+  CHECK(paper.status == 1);
+  CHECK(contains(paper.err, "--sweep-sd-mm belongs to the fast search's sweep"));
+  const Run wide = aecal({"collect", "--sim", "--protocol", "quick", "--sweep-sd-mm", "3", "-o",
+                          (dir.path / "d" / "result.json").string()});
+  CHECK(wide.status == 1);
+  CHECK(contains(wide.err, "--sweep-sd-mm 3: give the peak fit's deviation in mm"));
 }
