@@ -20,6 +20,7 @@
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
 #include "aecal/core/directivity.hpp"
+#include "aecal/core/forwarding_ae.hpp"
 #include "aecal/core/forwarding_robot.hpp"
 #include "aecal/sim/world.hpp"
 #include "aecal/solve/pipeline.hpp"
@@ -105,21 +106,16 @@ class MeteredClock final : public Clock {
   Meter& m_;
 };
 
-class MeteredAe final : public AeSensor {
+class MeteredAe final : public ForwardingAe {
  public:
-  explicit MeteredAe(Meter& m) : m_(m) {}
+  explicit MeteredAe(Meter& m) : ForwardingAe(m.world.ae()), m_(m) {}
   AeReading read(std::chrono::milliseconds timeout) override {
     const double t0 = m_.world.nowS();
     const bool moving = m_.world.robot().isMoving();
-    AeReading r = m_.world.ae().read(timeout);
+    AeReading r = ae_.read(timeout);
     (moving ? m_.moving_read_s : m_.read_s) += m_.world.nowS() - t0;
     return r;
   }
-  std::string name() const override { return m_.world.ae().name(); }
-  bool supportsSensitivity() const override { return m_.world.ae().supportsSensitivity(); }
-  SensitivityRange sensitivityRange() const override { return m_.world.ae().sensitivityRange(); }
-  void setSensitivity(double level) override { m_.world.ae().setSensitivity(level); }
-  std::optional<double> sensitivity() const override { return m_.world.ae().sensitivity(); }
 
  private:
   Meter& m_;

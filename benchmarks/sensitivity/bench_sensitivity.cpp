@@ -22,6 +22,7 @@
 #include "../seed_args.hpp"
 #include "aecal/collect/engine.hpp"
 #include "aecal/collect/journal.hpp"
+#include "aecal/core/forwarding_ae.hpp"
 #include "aecal/sim/world.hpp"
 #include "aecal_test/sim_collect.hpp"
 
@@ -41,22 +42,14 @@ struct RunStats {
 };
 
 /// Counts the sensitivity changes made through it.
-class CountingAe final : public AeSensor {
+class CountingAe final : public ForwardingAe {
  public:
-  explicit CountingAe(AeSensor& ae) : ae_(ae) {}
-  AeReading read(std::chrono::milliseconds t) override { return ae_.read(t); }
-  std::string name() const override { return ae_.name(); }
-  bool supportsSensitivity() const override { return ae_.supportsSensitivity(); }
-  SensitivityRange sensitivityRange() const override { return ae_.sensitivityRange(); }
+  using ForwardingAe::ForwardingAe;
   void setSensitivity(double level) override {
     ae_.setSensitivity(level);
     ++changes;
   }
-  std::optional<double> sensitivity() const override { return ae_.sensitivity(); }
   int changes = 0;
-
- private:
-  AeSensor& ae_;
 };
 
 RunStats runOnce(const Protocol& protocol, const std::string& strategy, const std::string& mode,
