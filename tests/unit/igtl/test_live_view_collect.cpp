@@ -222,6 +222,21 @@ TEST_CASE("Pacer holds the caller until wall time catches up with the simulated 
   CHECK_THROWS_AS(aecal::igtl::Pacer(clock, -1.0), InvalidArgument);
 }
 
+TEST_CASE("a paced AE board keeps its sensitivity command", "[igtl][pace][sensitivity]") {
+  // `aecal collect --pace` wraps the board in PacedAe; a run's --ae-sensitivity (auto by
+  // default) must reach the board through it, as without pacing.
+  sim::World world(sim::SimConfig{});
+  const aecal::igtl::Pacer pacer(world.clock(), 1000.0);
+  aecal::igtl::PacedAe paced(world.ae(), pacer);
+  REQUIRE(world.ae().supportsSensitivity());
+  CHECK(paced.supportsSensitivity());
+  CHECK(paced.sensitivityRange().max == world.ae().sensitivityRange().max);
+  paced.setSensitivity(14.0);
+  CHECK(world.ae().sensitivity() == std::optional<double>(14.0));
+  CHECK(paced.sensitivity() == std::optional<double>(14.0));
+  CHECK(paced.name() == world.ae().name());
+}
+
 TEST_CASE("a paced simulated collection takes its simulated time over the speed-up, unchanged",
           "[igtl][pace][collect][sim]") {
   const Run plain = runCollection(

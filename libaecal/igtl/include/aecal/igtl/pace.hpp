@@ -15,6 +15,7 @@
 
 #include "aecal/core/devices.hpp"
 #include "aecal/core/error.hpp"
+#include "aecal/core/forwarding_ae.hpp"
 #include "aecal/core/forwarding_robot.hpp"
 
 namespace aecal::igtl {
@@ -71,20 +72,19 @@ class PacedRobot final : public ForwardingRobot {
 };
 
 /// An AeSensor decorator that paces after every reading (a simulated frame is 1/frame rate of
-/// simulated time): forwards unchanged.
-class PacedAe final : public AeSensor {
+/// simulated time): forwards the rest unchanged, the sensitivity calls included (before it did
+/// not, and a paced run's `--ae-sensitivity auto` or `fixed:L` saw a board without the command).
+class PacedAe final : public ForwardingAe {
  public:
   /// Both must outlive this object.
-  PacedAe(AeSensor& ae, const Pacer& pacer) : ae_(ae), pacer_(pacer) {}
+  PacedAe(AeSensor& ae, const Pacer& pacer) : ForwardingAe(ae), pacer_(pacer) {}
   AeReading read(std::chrono::milliseconds timeout) override {
     AeReading r = ae_.read(timeout);
     pacer_.pace();
     return r;
   }
-  std::string name() const override { return ae_.name(); }
 
  private:
-  AeSensor& ae_;
   const Pacer& pacer_;
 };
 
