@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -78,20 +79,17 @@ std::vector<std::optional<TcProfilePeak>> usableProfilePeaks(const std::vector<O
 
 std::vector<bool> atCommonSensitivity(const std::vector<Observation>& obs,
                                       const std::vector<std::optional<TcProfilePeak>>& peaks) {
+  const std::size_t n = std::min(obs.size(), peaks.size());
+  std::map<std::optional<double>, std::size_t> count;
+  for (std::size_t i = 0; i < n; ++i)
+    if (peaks[i]) ++count[obs[i].ae_sensitivity];
+  // The setting with most usable profiles; of equals, the first seen.
+  std::optional<std::optional<double>> common;
+  for (std::size_t i = 0; i < n; ++i)
+    if (peaks[i] && (!common || count[obs[i].ae_sensitivity] > count[*common]))
+      common = obs[i].ae_sensitivity;
   std::vector<bool> out(obs.size(), false);
-  std::size_t best = 0, best_count = 0;
-  for (std::size_t i = 0; i < obs.size() && i < peaks.size(); ++i) {
-    if (!peaks[i]) continue;
-    std::size_t count = 0;
-    for (std::size_t j = 0; j < obs.size() && j < peaks.size(); ++j)
-      count += peaks[j] && obs[j].ae_sensitivity == obs[i].ae_sensitivity ? 1 : 0;
-    if (count > best_count) {
-      best = i;
-      best_count = count;
-    }
-  }
-  for (std::size_t i = 0; i < obs.size() && i < peaks.size(); ++i)
-    out[i] = best_count > 0 && peaks[i] && obs[i].ae_sensitivity == obs[best].ae_sensitivity;
+  for (std::size_t i = 0; i < n; ++i) out[i] = peaks[i] && obs[i].ae_sensitivity == *common;
   return out;
 }
 

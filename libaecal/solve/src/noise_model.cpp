@@ -3,6 +3,7 @@
 #include "noise_model.hpp"
 
 #include <algorithm>
+#include <map>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -206,12 +207,12 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   // at the same board setting (the brightest observation faces the AE; TCs at another setting
   // do not compare, directivity.hpp atCommonSensitivity), at least the sensitivity at the
   // cut-off.
-  auto tcTop = [&](std::size_t i) {
-    double top = 0;
-    for (std::size_t j = 0; j < n; ++j)
-      if (peak[j] && obs[j].ae_sensitivity == obs[i].ae_sensitivity) top = std::max(top, peak[j]->tc);
-    return top;
-  };
+  std::map<std::optional<double>, double> tc_top;  // per board setting
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!peak[i]) continue;
+    double& top = tc_top[obs[i].ae_sensitivity];
+    top = std::max(top, peak[i]->tc);
+  }
   const double k_dir = 2.0 * kPaperDirectivityA;
 
   // Each pattern: the elevational offsets a_i [mm] for sigma 1 of its parameter.
@@ -229,9 +230,9 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
                                 1.0 - corrected->model.a * tilt[i].head<2>().squaredNorm());
       kappa = 2.0 * corrected->model.a_sigma * sb * sb / (zi * S);
     } else {
-      const double tc_top = peak[i] ? tcTop(i) : 0.0;
-      const double rel = tc_top > 0 ? std::clamp(peak[i]->tc / tc_top, kDirectivityAtCutoff, 1.0)
-                                    : 1.0;
+      const double top = peak[i] ? tc_top[obs[i].ae_sensitivity] : 0.0;
+      const double rel =
+          top > 0 ? std::clamp(peak[i]->tc / top, kDirectivityAtCutoff, 1.0) : 1.0;
       kappa = k_dir * sb * sb / (zi * rel);
     }
     a_dir[i] = kappa * tilt[i].x();
