@@ -20,10 +20,12 @@ namespace aecal {
 namespace detail {
 
 Score score(const std::vector<Observation>& obs, const CalibrationResult& m,
-            const NoiseSigmas& sigma, double T) {
+            const NoiseSigmas& sigma, double T, const std::vector<double>& allowance_mm) {
   Score s;
   for (std::size_t i = 0; i < obs.size(); ++i) {
-    const double e = whitenedResidualNorm(obs[i], m.tool_T_image, m.P_base, sigma, m.scale);
+    const NoiseSigmas si =
+        allowance_mm.empty() ? sigma : withElevationalAllowance(sigma, allowance_mm[i]);
+    const double e = whitenedResidualNorm(obs[i], m.tool_T_image, m.P_base, si, m.scale);
     if (e <= T) s.inliers.push_back(i);
     s.msac += std::min(e * e, T * T);
   }
@@ -141,6 +143,15 @@ RansacResult ransac(const std::vector<Observation>& observations, const RansacOp
   std::string why;
   if (!options.isValid(&why)) throw InvalidArgument(why);
   detail::checkFinite(observations);
+  const std::vector<double>& allowance = options.elevational_allowance_mm;
+  if (!allowance.empty() && allowance.size() != observations.size())
+    throw InvalidArgument("RANSAC elevational_allowance_mm has " +
+                          std::to_string(allowance.size()) + " entries for " +
+                          std::to_string(observations.size()) + " observations");
+  for (double a : allowance)
+    if (!(a >= 0) || !std::isfinite(a))
+      throw InvalidArgument("RANSAC elevational_allowance_mm: " + std::to_string(a) +
+                            " must be a finite length >= 0 [mm]");
 
   RansacResult out;
   out.summary.solver = "ransac";
@@ -188,13 +199,15 @@ RansacResult ransac(const std::vector<Observation>& observations, const RansacOp
       ++out.degenerate_samples;
       continue;
     }
-    detail::Score s = detail::score(observations, m, options.sigma, T);
+    detail::Score s =
+        detail::score(observations, m, options.sigma, T, options.elevational_allowance_mm);
     if (s.msac >= best.msac) continue;
     // Local optimisation: refit on the consensus while it improves the score.
     for (int l = 0; l < options.local_iterations && s.inliers.size() >= 4; ++l) {
       CalibrationResult refit = solveClosedForm(detail::subset(observations, s.inliers), cf);
       if (!refit.observability.observable) break;
-      detail::Score s2 = detail::score(observations, refit, options.sigma, T);
+      detail::Score s2 =
+          detail::score(observations, refit, options.sigma, T, options.elevational_allowance_mm);
       if (s2.msac >= s.msac) break;
       s = std::move(s2);
       m = std::move(refit);

@@ -18,7 +18,8 @@
 namespace aecal::detail {
 
 TestSigmas robustAxisSigmas(const std::vector<Observation>& obs, const CalibrationResult& r,
-                            double k_params, const NoiseSigmas& stated) {
+                            double k_params, const NoiseSigmas& stated,
+                            const Eigen::Vector3d& floor_mm) {
   std::vector<Eigen::Vector3d> e;
   e.reserve(obs.size());
   std::vector<double> a[3];
@@ -32,8 +33,8 @@ TestSigmas robustAxisSigmas(const std::vector<Observation>& obs, const Calibrati
   for (int k = 0; k < 3; ++k) {
     auto mid = a[k].begin() + static_cast<std::ptrdiff_t>(a[k].size() / 2);
     std::nth_element(a[k].begin(), mid, a[k].end());
-    mad[k] = std::max(kNoiseFloor * stated.vector()[k],
-                      1.4826 * *mid * std::sqrt(n / std::max(1.0, n - k_params / 3.0)));
+    mad[k] = std::max({kNoiseFloor * stated.vector()[k], floor_mm[k],
+                       1.4826 * *mid * std::sqrt(n / std::max(1.0, n - k_params / 3.0))});
   }
   Eigen::Vector3d ss = Eigen::Vector3d::Zero();
   double m = 0;
@@ -52,10 +53,31 @@ TestSigmas robustAxisSigmas(const std::vector<Observation>& obs, const Calibrati
   }
   Eigen::Vector3d s;
   for (int k = 0; k < 3; ++k) {
-    s[k] = std::max(kNoiseFloor * stated.vector()[k], std::sqrt(ss[k] / t.dof));
+    s[k] = std::max({kNoiseFloor * stated.vector()[k], floor_mm[k], std::sqrt(ss[k] / t.dof)});
   }
   t.sigma = {s[0], s[1], s[2]};
   return t;
+}
+
+Eigen::Vector3d quantisationFloorMm(const std::vector<Observation>& obs,
+                                    const ProbeGeometry& probe) {
+  Eigen::Vector3d floor = Eigen::Vector3d::Zero();
+  if (obs.size() < 3) return floor;
+  // On the grid: x / q + offset is a whole number (offset (n + 1) / 2 laterally, 0 axially).
+  const auto onGrid = [&](int axis, double q, double offset) {
+    if (!(q > 0) || !std::isfinite(q)) return false;
+    for (const Observation& o : obs) {
+      const double u = o.p_image[axis] / q + offset;
+      if (!std::isfinite(u) || std::abs(u - std::round(u)) > 1e-3) return false;
+    }
+    return true;
+  };
+  const double sqrt12 = std::sqrt(12.0);
+  const double pitch = probe.pitchMm();
+  if (onGrid(0, pitch, (probe.element_count + 1) / 2.0)) floor.x() = pitch / sqrt12;
+  const double sample = 1000.0 * probe.sos_m_per_s / probe.sampling_rate_hz;
+  if (onGrid(2, sample, 0.0)) floor.z() = sample / sqrt12;
+  return floor;
 }
 
 /// Water temperature [C] whose speed of sound (Marczak 1997) is `sos`, if within 0..74 C
@@ -146,6 +168,51 @@ std::string scaleMessage(ScaleTestReport& t, double alpha, const ProbeGeometry& 
          "the probe geometry) and re-collect, or re-solve with --scale";
 }
 
+DirectivityGeometry directivityGeometry(const std::vector<Observation>& obs,
+                                        const Eigen::Matrix3d& R_image,
+                                        const std::vector<std::optional<TcProfilePeak>>& peak) {
+  const std::size_t n = obs.size();
+  DirectivityGeometry g;
+  double sigma_sum = 0;
+  int m = 0;
+  // The AE's relative sensitivity at each observation: its fitted peak TC over the largest read
+  // at the same board setting (the brightest observation faces the AE; TCs at another setting
+  // do not compare, directivity.hpp atCommonSensitivity), at least the sensitivity at the
+  // cut-off.
+  std::map<std::optional<double>, double> tc_top;  // per board setting
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!peak[i]) continue;
+    sigma_sum += peak[i]->sigma_mm;
+    ++m;
+    double& top = tc_top[obs[i].ae_sensitivity];
+    top = std::max(top, peak[i]->tc);
+  }
+  const double sigma_mean = m > 0 ? sigma_sum / m : 0.0;
+  // Tilt relative to the collection's mean image orientation (chordal mean).
+  const Eigen::Matrix3d Rbar = meanImageRotation(obs, R_image);
+  for (std::size_t i = 0; i < n; ++i) {
+    g.tilt_rad.push_back(imageRotationFrom(obs[i], R_image, Rbar));
+    g.depth_mm.push_back(std::max(1.0, obs[i].p_image.z()));
+    g.sigma_b_mm.push_back(peak[i] ? peak[i]->sigma_mm : sigma_mean);
+    const double top = peak[i] ? tc_top[obs[i].ae_sensitivity] : 0.0;
+    g.relative_tc.push_back(top > 0 ? std::clamp(peak[i]->tc / top, kDirectivityAtCutoff, 1.0)
+                                    : 1.0);
+  }
+  return g;
+}
+
+std::vector<double> uncorrectedDirectivityShiftMm(const std::vector<Observation>& obs,
+                                                  const Eigen::Matrix3d& R_image) {
+  const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
+  std::vector<double> shift(obs.size(), 0.0);
+  if (std::count_if(peak.begin(), peak.end(), [](const auto& p) { return p.has_value(); }) < 3)
+    return shift;
+  const DirectivityGeometry g = directivityGeometry(obs, R_image, peak);
+  for (std::size_t i = 0; i < obs.size(); ++i)
+    shift[i] = g.uncorrectedCoupling(i) * g.tilt_rad[i].x();
+  return shift;
+}
+
 std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observation>& obs,
                                                      const CalibrationResult& at,
                                                      const RefineOptions& ro,
@@ -155,12 +222,10 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   const std::size_t n = obs.size();
   const std::vector<std::optional<TcProfilePeak>> peak = usableProfilePeaks(obs);
   std::vector<double> off, z;
-  double sigma_sum = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!peak[i]) continue;
     off.push_back(peak[i]->mu_mm);
     z.push_back(obs[i].p_image.z());
-    sigma_sum += peak[i]->sigma_mm;
   }
   const std::size_t m = off.size();
   if (m < 3) return std::nullopt;
@@ -195,47 +260,25 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
   out.slope = b1;
   out.slope_sigma = std::sqrt(std::max(0.0, b1 * b1 - se1 * se1));
 
-  // The directivity pattern: tilt about image x relative to the collection's mean image
-  // orientation (chordal mean), the beam width of the observation's own profile (else the
-  // collection's mean), at its depth.
-  const Eigen::Matrix3d R_image = at.tool_T_image.linear();
-  const Eigen::Matrix3d Rbar = meanImageRotation(obs, R_image);
-  std::vector<Eigen::Vector3d> tilt(n);
-  for (std::size_t i = 0; i < n; ++i) tilt[i] = imageRotationFrom(obs[i], R_image, Rbar);
-  const double sigma_mean = sigma_sum / md;
-  // The AE's relative sensitivity at each observation: its fitted peak TC over the largest read
-  // at the same board setting (the brightest observation faces the AE; TCs at another setting
-  // do not compare, directivity.hpp atCommonSensitivity), at least the sensitivity at the
-  // cut-off.
-  std::map<std::optional<double>, double> tc_top;  // per board setting
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!peak[i]) continue;
-    double& top = tc_top[obs[i].ae_sensitivity];
-    top = std::max(top, peak[i]->tc);
-  }
-  const double k_dir = 2.0 * kPaperDirectivityA;
+  const DirectivityGeometry g = directivityGeometry(obs, at.tool_T_image.linear(), peak);
 
   // Each pattern: the elevational offsets a_i [mm] for sigma 1 of its parameter.
   std::vector<double> a_off(n, 0.0), a_slope(n, 0.0), a_dir(n, 0.0);
   double coupling_sum = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double zi = std::max(1.0, obs[i].p_image.z());
     a_off[i] = out.offset_sigma_mm;
     a_slope[i] = out.slope_sigma * (obs[i].p_image.z() - zbar);
-    const double sb = peak[i] ? peak[i]->sigma_mm : sigma_mean;
     double kappa = 0;  // the pattern's size for a 1 rad tilt about image x [mm/rad]
     if (corrected && peak[i]) {
       // Corrected: what is left is the error of the fitted a, shared by every observation.
+      const double sb = g.sigma_b_mm[i];
       const double S = std::max(kDirectivityAtCutoff,
-                                1.0 - corrected->model.a * tilt[i].head<2>().squaredNorm());
-      kappa = 2.0 * corrected->model.a_sigma * sb * sb / (zi * S);
+                                1.0 - corrected->model.a * g.tilt_rad[i].head<2>().squaredNorm());
+      kappa = 2.0 * corrected->model.a_sigma * sb * sb / (g.depth_mm[i] * S);
     } else {
-      const double top = peak[i] ? tc_top[obs[i].ae_sensitivity] : 0.0;
-      const double rel =
-          top > 0 ? std::clamp(peak[i]->tc / top, kDirectivityAtCutoff, 1.0) : 1.0;
-      kappa = k_dir * sb * sb / (zi * rel);
+      kappa = g.uncorrectedCoupling(i);
     }
-    a_dir[i] = kappa * tilt[i].x();
+    a_dir[i] = kappa * g.tilt_rad[i].x();
     coupling_sum += kappa;
   }
   out.coupling_mm = coupling_sum / static_cast<double>(n);

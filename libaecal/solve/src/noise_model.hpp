@@ -29,14 +29,15 @@ using Matrix11 = Eigen::Matrix<double, 11, 11>;
 /// factor), then the RMS per axis over the observations whose norm whitened by it is within
 /// 4.03 (the core; the MAD alone has only ~40 % of the RMS's efficiency), each times
 /// sqrt(m / (m - k/3)) for the fitted parameters (m core observations); floored at
-/// kNoiseFloor of the stated sigma.
+/// kNoiseFloor of the stated sigma and at `floor_mm` (quantisationFloorMm).
 struct TestSigmas {
   NoiseSigmas sigma;
   double dof = 0;
 };
 
 TestSigmas robustAxisSigmas(const std::vector<Observation>& obs, const CalibrationResult& r,
-                            double k_params, const NoiseSigmas& stated);
+                            double k_params, const NoiseSigmas& stated,
+                            const Eigen::Vector3d& floor_mm);
 
 /// H^-1 of the leading K x K block (K = 9 or 11) with the rank test of refine.cpp's covariance
 /// (eigenvalues lambda_min / lambda_max >= 1e-14), zero-padded to 11 x 11, or nullopt.
@@ -98,6 +99,37 @@ struct Components {
   }
 };
 
+/// Per observation, what the directivity's shift of its TC peak depends on (docs/solvers.md
+/// "Mid-plane systematic").
+struct DirectivityGeometry {
+  /// Beam width of the observation's own profile (else the mean of the usable ones) [mm].
+  std::vector<double> sigma_b_mm;
+  std::vector<double> depth_mm;  ///< p's depth, at least 1 mm
+  /// Rotation of its image from the collection's mean image orientation (chordal mean) [rad].
+  std::vector<Eigen::Vector3d> tilt_rad;
+  /// Its fitted peak TC over the brightest at the same board setting, in
+  /// [kDirectivityAtCutoff, 1]; 1 without a usable profile.
+  std::vector<double> relative_tc;
+  /// The whole shift for a 1 rad tilt about image x of an AE with the paper's directivity,
+  /// uncorrected: 2 (1 - kDirectivityAtCutoff) sigma_b^2 / (kDirectivityCutoffRad^2 z rel)
+  /// [mm/rad].
+  double uncorrectedCoupling(std::size_t i) const {
+    return 2.0 * kPaperDirectivityA * sigma_b_mm[i] * sigma_b_mm[i] /
+           (depth_mm[i] * relative_tc[i]);
+  }
+};
+DirectivityGeometry directivityGeometry(const std::vector<Observation>& obs,
+                                        const Eigen::Matrix3d& R_image,
+                                        const std::vector<std::optional<TcProfilePeak>>& peak);
+
+/// The elevational shift [mm] the paper's directivity gives each observation's TC peak when
+/// nothing corrects it, uncorrectedCoupling times the tilt about image x, with the image
+/// orientation R_image; all 0 with fewer than 3 usable TC profiles (not a searched
+/// collection). The outlier test allows it on top of the elevational sigma: a tilted
+/// observation of an uncorrected collection is that far off the plane by design.
+std::vector<double> uncorrectedDirectivityShiftMm(const std::vector<Observation>& obs,
+                                                  const Eigen::Matrix3d& R_image);
+
 /// The mid-plane systematic of observations placed on the image mid-plane by a TC-peak
 /// search (docs/solvers.md "Mid-plane systematic"): errors shared by every observation of a
 /// collection, which leave no residual and so are not in comp.covariance(). Three consider
@@ -129,6 +161,19 @@ std::optional<MidPlaneSystematic> midPlaneSystematic(const std::vector<Observati
                                                      const RefineOptions& ro,
                                                      const Components& comp,
                                                      const DirectivityCorrection* corrected);
+
+/// The readings' resolution floor for the estimated sigmas [mm] (lateral, elevational, axial;
+/// 0 where there is none; docs/solvers.md "Noise model"). An AE's lateral position is read on
+/// the element grid, x = pitch (ES - (n + 1) / 2), and its depth, when the board reports whole
+/// samples, on the sample grid, z = 1000 DLY sos / f_s. Rounding to a grid of step q errs by
+/// up to q / 2, with sd q / sqrt(12) over positions spread across a step. Observations that
+/// revisit a position (a protocol's targets) share its rounding: X absorbs it, the residuals
+/// do not show it, and the next position (a check's, a new collection's) rounds afresh. So
+/// where every observation's coordinate lies on the probe's grid (within 1e-3 of a step; a
+/// continuous coordinate passes for 3 observations with probability 1e-8), the floor on that
+/// axis is q / sqrt(12).
+Eigen::Vector3d quantisationFloorMm(const std::vector<Observation>& obs,
+                                    const ProbeGeometry& probe);
 
 /// Water temperature [C] whose speed of sound (Marczak 1997) is `sos`, if within 0..74 C
 /// (where the formula rises monotonically).

@@ -27,6 +27,7 @@ using detail::Components;
 using detail::fixed;
 using detail::kNoiseFloor;
 using detail::Matrix11;
+using detail::quantisationFloorMm;
 using detail::robustAxisSigmas;
 using detail::scaleMessage;
 using detail::scaleTest;
@@ -95,6 +96,9 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   // The noise model (docs/solvers.md "Noise model"): estimated from the residuals when there
   // are at least min_noise_dof residual degrees of freedom per axis, n - k/3.
   const int k_params = estimate_scale ? 11 : 9;
+  // Readings on the element (and sample) grid: no sigma estimate below their rounding's
+  // spread, in the outlier test as in the noise model (docs/solvers.md "Noise model").
+  const Eigen::Vector3d grid_floor_mm = quantisationFloorMm(obs, ro.probe);
   const bool image_plain = ro.frame == ResidualFrame::Image && ro.loss == RobustLoss::None;
   auto dofPerAxis = [&](std::size_t n) { return static_cast<double>(n) - k_params / 3.0; };
   // CovarianceScaling::Known declares the stated sigmas true: auto then keeps them.
@@ -112,17 +116,26 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   NoiseSigmas test_sigma = ro.sigma;
   double k = 1.0, test_dof = 0.0;  // 0: the sigmas are taken as known
   if (wantEstimate(obs.size())) {
-    const TestSigmas ts = robustAxisSigmas(obs, cf, k_params, ro.sigma);
+    const TestSigmas ts = robustAxisSigmas(obs, cf, k_params, ro.sigma, grid_floor_mm);
     test_sigma = ts.sigma;
     test_dof = ts.dof;
   } else {
     k = std::max(1.0, noiseScaleFactor(obs, cf, ro.sigma));
     test_sigma = {ro.sigma.lateral_mm * k, ro.sigma.elevational_mm * k, ro.sigma.axial_mm * k};
   }
+  // A searched collection not (yet) corrected for the AE's directivity has its tilted
+  // observations off the plane by design: that shift is allowed on top of the elevational
+  // sigma, else its few tilted observations stand out against the many untilted ones
+  // (docs/solvers.md "Outliers").
+  std::vector<double> directivity_mm =
+      detail::uncorrectedDirectivityShiftMm(obs, cf.tool_T_image.linear());
+  for (double& a : directivity_mm) a = std::abs(a);
   std::vector<double> norms;
   norms.reserve(obs.size());
-  for (const Observation& ob : obs) {
-    norms.push_back(whitenedResidualNorm(ob, cf.tool_T_image, cf.P_base, test_sigma, cf.scale));
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    norms.push_back(whitenedResidualNorm(obs[i], cf.tool_T_image, cf.P_base,
+                                         withElevationalAllowance(test_sigma, directivity_mm[i]),
+                                         cf.scale));
   }
   const OutlierEvidence evidence = outlierEvidence(std::move(norms), o.outlier_alpha, test_dof);
   const bool run_ransac = o.outliers == OutlierPolicy::Always ||
@@ -135,6 +148,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
   if (run_ransac) {
     RansacOptions rs = o.ransac;
     rs.sigma = test_sigma;
+    rs.elevational_allowance_mm = directivity_mm;
     rs.threshold_sigma = o.outlier_threshold_sigma;
     rs.estimate_scale = estimate_scale;
     RansacResult rr = ransac(obs, rs);
@@ -212,8 +226,11 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
     int kp = best.scale_estimated ? 11 : 9;
     Components comp(work, best, ro, kp, estimate_noise);
     Eigen::Vector3d ratio = Eigen::Vector3d::Ones();
+    auto estimated = [&](const Components& c) -> Eigen::Vector3d {
+      return c.estimate(ro.sigma).cwiseMax(grid_floor_mm);
+    };
     auto noiseRatio = [&](const Components& c) -> Eigen::Vector3d {
-      if (estimate_noise) return c.estimate(ro.sigma).cwiseQuotient(ro.sigma.vector());
+      if (estimate_noise) return estimated(c).cwiseQuotient(ro.sigma.vector());
       // Stated: CovarianceScaling as refine() applies it, uniform over the axes.
       const double dof = 3.0 * static_cast<double>(work.size()) - c.k;
       const double chi2 = dof > 0 ? c.c.sum_sq.sum() / dof : 1.0;
@@ -226,7 +243,7 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
     if (estimate_noise && ratio.maxCoeff() > kResolveRatio * ratio.minCoeff()) {
       // The weights' proportions were off by more than 2x: re-solve once, warm, with the
       // estimate (docs/solvers.md "Noise model").
-      const Eigen::Vector3d est = comp.estimate(ro.sigma);
+      const Eigen::Vector3d est = estimated(comp);
       ro.sigma = {est[0], est[1], est[2]};
       best = refine(work, best, ro);
       stages.push_back(best.summary);
@@ -276,6 +293,15 @@ CalibrationResult runAuto(const std::vector<Observation>& obs, const PipelineOpt
           "): " + sigmaText(nm.used_mm) + "; stated " + sigmaText(nm.stated_mm);
       if (comp.redundancy.minCoeff() < o.min_noise_dof) {
         nm.reason += " (few dof: the estimate is rough)";
+      }
+      const Eigen::Vector3d raw = comp.estimate(ro.sigma);
+      for (int a : {0, 2}) {
+        if (grid_floor_mm[a] > raw[a]) {
+          nm.reason += std::string("; ") + (a == 0 ? "lateral" : "axial") + " raised from " +
+                       fixed(raw[a], 3) + " to the rounding of its " +
+                       (a == 0 ? "element" : "sample") + " grid, " + fixed(grid_floor_mm[a], 3) +
+                       " mm (q / sqrt 12: repeated positions share their rounding)";
+        }
       }
       if (auto C = comp.covariance(ratio)) {
         // Errors shared by a searched collection leave no residual: added as consider

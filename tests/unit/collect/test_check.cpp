@@ -138,9 +138,10 @@ TEST_CASE("On the simulator a check keeps its false-alarm rate, detects a 1 mm a
   }
   CHECK(false_alarms <= 2);
   CHECK(detections >= 23);
-  // A true remount refused an update by the rest test: alpha 0.01 by design, 7/200 measured
-  // (bench_check: the searches' heavier tail); Bin(30, 0.035): P(>= 5) = 0.004, so at most 4.
-  CHECK(no_update <= 4);
+  // A true remount refused an update by the rest test: alpha 0.01 by design, 6/600 measured
+  // (bench_check, since the lateral sigma keeps the element grid's rounding; 15/600 before),
+  // so as the false alarms: at most 2.
+  CHECK(no_update <= 2);
 }
 
 TEST_CASE("A check paused half way resumes from its journal to a verdict on every pose",

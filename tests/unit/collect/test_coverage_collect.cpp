@@ -27,31 +27,41 @@ struct Coverage {
   int systematic = 0;  ///< solves whose noise model names the mid-plane systematic
 };
 
+/// The data set of one collection of `protocol` on `world` with `strategy`.
+Dataset collected(sim::World& world, const std::string& strategy, const Protocol& protocol) {
+  const collect::CollectOptions opt = test::optionsFor(world, strategy);
+  // The journal fsyncs every line: on tmpfs (/dev/shm) that costs nothing.
+  const std::string name =
+      "aecal_coverage_" + protocol.name + strategy + std::to_string(world.config().seed) + ".jsonl";
+  const fs::path journal = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") / name
+                                                        : test::scratchFile("coverage", name);
+  fs::remove(journal);
+  Dataset d;
+  {
+    collect::JournalWriter w =
+        collect::JournalWriter::create(journal, protocol, world.teach(), opt.probe, strategy, {});
+    collect::Collector col(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt,
+                           w);
+    REQUIRE(col.run(nullptr, nullptr).status == collect::Status::Completed);
+    d.observations = col.observations();
+  }
+  fs::remove(journal);
+  d.probe = opt.probe;
+  return d;
+}
+
+sim::World seededWorld(int seed) {
+  sim::SimConfig cfg;
+  cfg.seed = static_cast<std::uint64_t>(seed);
+  return sim::World(cfg);
+}
+
 Coverage fullCollectionCoverage(const std::string& strategy, int sets) {
   double ss = 0, sum_sigma = 0;
   Coverage c;
   for (int seed = 1; seed <= sets; ++seed) {
-    sim::SimConfig cfg;
-    cfg.seed = static_cast<std::uint64_t>(seed);
-    sim::World world(cfg);
-    const collect::CollectOptions opt = test::optionsFor(world, strategy);
-    const Protocol protocol = fullProtocol();
-    // The journal fsyncs every line: on tmpfs (/dev/shm) that costs nothing.
-    const std::string name = "aecal_coverage_" + strategy + std::to_string(seed) + ".jsonl";
-    const fs::path journal = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") / name
-                                                          : test::scratchFile("coverage", name);
-    fs::remove(journal);
-    Dataset d;
-    {
-      collect::JournalWriter w =
-          collect::JournalWriter::create(journal, protocol, world.teach(), opt.probe, strategy, {});
-      collect::Collector col(world.robot(), world.ae(), world.clock(), protocol, world.teach(), opt,
-                             w);
-      REQUIRE(col.run(nullptr, nullptr).status == collect::Status::Completed);
-      d.observations = col.observations();
-    }
-    fs::remove(journal);
-    d.probe = opt.probe;
+    sim::World world = seededWorld(seed);
+    const Dataset d = collected(world, strategy, fullProtocol());
     const CalibrationResult r = calibrate(d);
     REQUIRE(r.summary.converged);
     REQUIRE(r.corner_sigma_mm);
@@ -88,4 +98,28 @@ TEST_CASE("coverage on full simulated collections: the mid-plane systematic is i
     CHECK(c.systematic == K);  // every collection recorded its TC profiles
     CHECK(c.ratio == Approx(1.0).margin(tol));
   }
+}
+
+TEST_CASE("quick simulated collections: the directivity's tilted observations are not outliers",
+          "[collect][outliers]") {
+  // A quick collection is not directivity-corrected (14 < 20 profiles): its 4 observations
+  // tilted 30 deg about image x sit 0.05-0.09 mm off the plane, its 10 others within ~0.01 mm
+  // after the closed form, so the per-axis robust (median-based) elevational sigma is ~0.008
+  // mm. World seed 1 had 4 residuals at 6-9 such sigmas, and RANSAC then rejected 8 of its 14
+  // good observations. The outlier test allows each observation its expected directivity
+  // shift (noise_model.hpp uncorrectedDirectivityShiftMm). On clean data the trigger fires
+  // with probability alpha = 1e-3 per set: over 100 sets P(Bin(100, 1e-3) >= 2) = 0.5 %, so
+  // at most 1 run, and a run rejects only what stood out (the trigger at n = 14 needs 1-2
+  // residuals beyond ~6 sigma): at most 2 rejected in all. ~1 CPU-s.
+  int runs = 0, rejected = 0;
+  for (int seed = 1; seed <= 100; ++seed) {
+    sim::World world = seededWorld(seed);
+    const CalibrationResult r = calibrate(collected(world, "fast", quickProtocol()));
+    INFO("seed " << seed << ": " << r.summary.message);
+    REQUIRE(r.summary.converged);
+    for (const SolverSummary& st : r.stages) runs += st.solver == "ransac" ? 1 : 0;
+    rejected += static_cast<int>(r.rejected.size());
+  }
+  CHECK(runs <= 1);
+  CHECK(rejected <= 2);
 }

@@ -127,6 +127,53 @@ TEST_CASE("coverage: RMS true corner error over mean predicted sigma is 1 within
   }
 }
 
+TEST_CASE("lateral readings on the element grid: no lateral sigma below the rounding's spread",
+          "[pipeline][noise]") {
+  // A protocol revisits its AE positions. Here every true lateral position lies within 0.02 mm
+  // of an element centre (x = pitch (ES - 64.5)), and p.x is that centre, as localise() reads
+  // it: the lateral residuals are the rounding errors, sd 0.02 / sqrt(3) = 0.012 mm, while a
+  // position anywhere on the grid (the next check's, the next collection's) rounds with sd
+  // pitch / sqrt(12) = 0.0857 mm. The solve keeps the lateral sigma at that floor, exactly, and
+  // says so. The same data read off the grid (p.x and the truth moved by a third of a pitch)
+  // are estimated as they are: the 37 dof estimate of 0.012 mm is within 4 of its relative sd
+  // 1 / sqrt(2 dof) = 12 %, far below the floor.
+  const NoiseSigmas noise{0.0, 0.03, 0.02};
+  Dataset d = noisy(40, 8, noise);
+  const Eigen::Isometry3d X = d.truth->tool_T_image;
+  const double pitch = d.probe.pitchMm();
+  std::mt19937_64 rng(81);
+  std::uniform_real_distribution<double> near(-0.02, 0.02);
+  auto place = [&](Dataset data, double shift_mm) {
+    for (Observation& o : data.observations) {
+      const double centre = pitch * (std::round(o.p_image.x() / pitch + 64.5) - 64.5) + shift_mm;
+      const double x_true = centre + near(rng);
+      // Move the image along its x so that the AE lies at x_true: p moves by -t.
+      Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+      t.translation().x() = o.p_image.x() - x_true;
+      o.base_T_tool = o.base_T_tool * X * t * X.inverse();
+      o.p_image.x() = centre;
+    }
+    return data;
+  };
+  const double floor = pitch / std::sqrt(12.0);
+  const CalibrationResult on = calibrate(place(d, 0.0));
+  REQUIRE(on.noise_model);
+  INFO(on.noise_model->reason);
+  CHECK(on.noise_model->model == "estimated");
+  CHECK(on.noise_model->used_mm.x() == Approx(floor).epsilon(1e-12));
+  CHECK_THAT(on.noise_model->reason, Catch::Contains("element grid"));
+  CHECK(on.rejected.empty());
+  // The axial readings of synthetic data are not on the sample grid: no floor there (the
+  // estimate within 4 of its 12 % sd).
+  CHECK(on.noise_model->used_mm.z() == Approx(noise.axial_mm).epsilon(0.5));
+
+  const CalibrationResult off = calibrate(place(d, pitch / 3.0));
+  REQUIRE(off.noise_model);
+  INFO(off.noise_model->reason);
+  CHECK(off.noise_model->used_mm.x() == Approx(0.02 / std::sqrt(3.0)).epsilon(0.5));
+  CHECK_THAT(off.noise_model->reason, !Catch::Contains("element grid"));
+}
+
 TEST_CASE("isotropic noise on 14 observations: RANSAC does not reject good points",
           "[pipeline][noise][outliers]") {
   // The issue's case: isotropic 0.1 mm noise read with the default (0.1, 0.3, 0.05) made

@@ -101,3 +101,31 @@ TEST_CASE("RANSAC threshold from both sides: 3.0 and 3.9 sigma kept, 4.2 and 6 s
     }
   }
 }
+
+TEST_CASE("RANSAC's elevational allowance keeps an observation that is off the plane by design",
+          "[ransac][threshold]") {
+  // Noise-free data, one observation 6 elevational sigmas off the plane (1.8 mm): rejected, as
+  // above. Allowed 1.8 mm (a tilted observation's directivity shift, docs/solvers.md
+  // "Outliers"), its sigma is hypot(0.3, 1.8) = 1.825 mm and its residual 0.99 of it: kept.
+  // The same allowance on another observation does not keep it.
+  const NoiseSigmas sigma;
+  Dataset data = makeSynthetic({.count = 30, .seed = 17});
+  const std::size_t moved = 11;
+  data.observations[moved].p_image.y() += 6.0 * sigma.elevational_mm;
+  RansacOptions o;
+  CHECK(ransac(data.observations, o).rejected == std::vector<std::size_t>{moved});
+  o.elevational_allowance_mm.assign(data.observations.size(), 0.0);
+  o.elevational_allowance_mm[moved] = 1.8;
+  const RansacResult kept = ransac(data.observations, o);
+  INFO(kept.summary.message);
+  REQUIRE(kept.found);
+  CHECK(kept.rejected.empty());
+  o.elevational_allowance_mm[moved] = 0.0;
+  o.elevational_allowance_mm[moved + 1] = 1.8;
+  CHECK(ransac(data.observations, o).rejected == std::vector<std::size_t>{moved});
+  // One allowance per observation, each a length.
+  o.elevational_allowance_mm.pop_back();
+  CHECK_THROWS_WITH(ransac(data.observations, o), Catch::Contains("29 entries for 30"));
+  o.elevational_allowance_mm.assign(data.observations.size(), -1.0);
+  CHECK_THROWS_WITH(ransac(data.observations, o), Catch::Contains(">= 0"));
+}

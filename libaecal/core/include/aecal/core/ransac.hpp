@@ -35,6 +35,13 @@
 
 namespace aecal {
 
+/// `sigma` with `allowance_mm` added in quadrature to its elevational sigma: the noise of an
+/// observation that may sit that far off the plane by design.
+inline NoiseSigmas withElevationalAllowance(NoiseSigmas sigma, double allowance_mm) {
+  sigma.elevational_mm = std::hypot(sigma.elevational_mm, allowance_mm);
+  return sigma;
+}
+
 /// Options of ransac().
 struct RansacOptions {
   NoiseSigmas sigma;  ///< image-frame noise that defines the inlier threshold [mm]
@@ -47,6 +54,10 @@ struct RansacOptions {
   /// Fewest inliers a consensus needs: more than the minimal 4, so the model is checked by
   /// observations it was not fitted to.
   int min_inliers = 6;
+  /// Per observation, an elevational error it may have by design, added in quadrature to
+  /// sigma.elevational_mm (withElevationalAllowance); empty: none. calibrate() passes the
+  /// directivity shift of an uncorrected searched collection (docs/solvers.md "Outliers").
+  std::vector<double> elevational_allowance_mm;
   std::uint64_t seed = 1;       ///< for the sample draws (same seed, same result)
   bool estimate_scale = false;  ///< solve the minimal sets with lateral/axial scale
   /// Observability thresholds for the minimal samples' rank check.
@@ -95,8 +106,9 @@ struct Score {
   std::vector<std::size_t> inliers;  ///< e <= T
 };
 
+/// `allowance_mm`: empty, or one elevational allowance per observation (RansacOptions).
 Score score(const std::vector<Observation>& obs, const CalibrationResult& m,
-            const NoiseSigmas& sigma, double T);
+            const NoiseSigmas& sigma, double T, const std::vector<double>& allowance_mm = {});
 
 std::vector<Observation> subset(const std::vector<Observation>& obs,
                                 const std::vector<std::size_t>& idx);
