@@ -102,15 +102,15 @@ TEST_CASE("coverage on full simulated collections: the mid-plane systematic is i
 
 TEST_CASE("quick simulated collections: the directivity's tilted observations are not outliers",
           "[collect][outliers]") {
-  // A quick collection is not directivity-corrected (14 < 20 profiles): its 4 observations
-  // tilted 30 deg about image x sit 0.05-0.09 mm off the plane, its 10 others within ~0.01 mm
-  // after the closed form, so the per-axis robust (median-based) elevational sigma is ~0.008
-  // mm. World seed 1 had 4 residuals at 6-9 such sigmas, and RANSAC then rejected 8 of its 14
-  // good observations. The outlier test allows each observation its expected directivity
-  // shift (noise_model.hpp uncorrectedDirectivityShiftMm). On clean data the trigger fires
-  // with probability alpha = 1e-3 per set: over 100 sets P(Bin(100, 1e-3) >= 2) = 0.5 %, so
-  // at most 1 run, and a run rejects only what stood out (the trigger at n = 14 needs 1-2
-  // residuals beyond ~6 sigma): at most 2 rejected in all. ~1 CPU-s.
+  // The outlier test comes before the directivity correction: a quick collection's 4
+  // observations tilted 30 deg about image x sit 0.05-0.09 mm off the plane, its 10 others within
+  // ~0.01 mm after the closed form, so the per-axis robust (median-based) elevational sigma is
+  // ~0.008 mm. World seed 1 had 4 residuals at 6-9 such sigmas, and RANSAC then rejected 8 of its
+  // 14 good observations. The outlier test allows each observation its expected directivity shift
+  // (noise_model.hpp uncorrectedDirectivityShiftMm). On clean data the trigger fires with
+  // probability alpha = 1e-3 per set: over 100 sets P(Bin(100, 1e-3) >= 2) = 0.5 %, so at most 1
+  // run, and a run rejects only what stood out (the trigger at n = 14 needs 1-2 residuals beyond ~6
+  // sigma): at most 2 rejected in all. ~1 CPU-s.
   int runs = 0, rejected = 0;
   for (int seed = 1; seed <= 100; ++seed) {
     sim::World world = seededWorld(seed);

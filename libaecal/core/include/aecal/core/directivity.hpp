@@ -70,9 +70,10 @@ struct DirectivityModel {
   Eigen::Matrix3d base_R_axis_image = Eigen::Matrix3d::Identity();
 };
 /// Fewer profiles than this fit the four coefficients too loosely for the correction to pay:
-/// measured on the simulator (docs/solvers.md "Directivity correction"), 8 made X worse, and
-/// with 11-14 the covariance fell further than the error did.
-constexpr int kDirectivityMinProfiles = 20;
+/// measured on the simulator (docs/solvers.md "Directivity correction"), 8 made X worse and
+/// with 11 the covariance fell further than the error did; the quick protocol's 14 halve
+/// its corner error at a coverage ratio of 1.05.
+constexpr int kDirectivityMinProfiles = 14;
 
 /// a and the axis fitted to the usable profiles' peak TCs read at the common board setting
 /// (atCommonSensitivity), peak = c (1 - a |theta - theta0|^2)
