@@ -127,51 +127,56 @@ TEST_CASE("coverage: RMS true corner error over mean predicted sigma is 1 within
   }
 }
 
-TEST_CASE("lateral readings on the element grid: no lateral sigma below the rounding's spread",
+TEST_CASE("readings on the element and sample grids: no sigma below their rounding's spread",
           "[pipeline][noise]") {
   // A protocol revisits its AE positions. Here every true lateral position lies within 0.02 mm
-  // of an element centre (x = pitch (ES - 64.5)), and p.x is that centre, as localise() reads
-  // it: the lateral residuals are the rounding errors, sd 0.02 / sqrt(3) = 0.012 mm, while a
-  // position anywhere on the grid (the next check's, the next collection's) rounds with sd
-  // pitch / sqrt(12) = 0.0857 mm. The solve keeps the lateral sigma at that floor, exactly, and
-  // says so. The same data read off the grid (p.x and the truth moved by a third of a pitch)
-  // are estimated as they are: the 37 dof estimate of 0.012 mm is within 4 of its relative sd
-  // 1 / sqrt(2 dof) = 12 %, far below the floor.
-  const NoiseSigmas noise{0.0, 0.03, 0.02};
-  Dataset d = noisy(40, 8, noise);
+  // of an element centre (x = pitch (ES - 64.5)) and every true depth within 0.005 mm of a
+  // sample (z = DLY c / f_s), and p is that centre, as localise() reads it: the residuals are
+  // the rounding errors, sd 0.02 / sqrt(3) = 0.0115 mm lateral and 0.0029 mm axial, while a
+  // position anywhere on the grids (the next check's, the next collection's) rounds with sd
+  // q / sqrt(12): 0.0857 mm (pitch 0.297 mm) and 0.0111 mm (0.0385 mm at 1540 m/s, 40 MHz).
+  // The solve keeps both sigmas at those floors, exactly, and says so. The same data read off
+  // the grids (p and the truth moved by a third of a step) are estimated as they are: a 37 dof
+  // estimate is within 4 of its relative sd 1 / sqrt(2 dof) = 12 % (48 %) of the rounding's
+  // sd, which keeps both below their floors (0.017 < 0.0857, 0.0043 < 0.0111 mm).
+  const Dataset d = noisy(40, 8, NoiseSigmas{0.0, 0.03, 0.0});
   const Eigen::Isometry3d X = d.truth->tool_T_image;
   const double pitch = d.probe.pitchMm();
+  const double sample = 1000.0 * d.probe.sos_m_per_s / d.probe.sampling_rate_hz;
   std::mt19937_64 rng(81);
-  std::uniform_real_distribution<double> near(-0.02, 0.02);
-  auto place = [&](Dataset data, double shift_mm) {
+  std::uniform_real_distribution<double> near_x(-0.02, 0.02), near_z(-0.005, 0.005);
+  auto place = [&](Dataset data, double step_fraction) {
     for (Observation& o : data.observations) {
-      const double centre = pitch * (std::round(o.p_image.x() / pitch + 64.5) - 64.5) + shift_mm;
-      const double x_true = centre + near(rng);
-      // Move the image along its x so that the AE lies at x_true: p moves by -t.
+      const Eigen::Vector3d centre(
+          pitch * (std::round(o.p_image.x() / pitch + 64.5) - 64.5 + step_fraction), 0.0,
+          sample * (std::round(o.p_image.z() / sample) + step_fraction));
+      const Eigen::Vector3d truth(centre.x() + near_x(rng), o.p_image.y(),
+                                  centre.z() + near_z(rng));
+      // Move the image so that the AE lies at `truth`: p moves by -t.
       Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-      t.translation().x() = o.p_image.x() - x_true;
+      t.translation() = o.p_image - truth;
       o.base_T_tool = o.base_T_tool * X * t * X.inverse();
-      o.p_image.x() = centre;
+      o.p_image.x() = centre.x();
+      o.p_image.z() = centre.z();
     }
     return data;
   };
-  const double floor = pitch / std::sqrt(12.0);
   const CalibrationResult on = calibrate(place(d, 0.0));
   REQUIRE(on.noise_model);
   INFO(on.noise_model->reason);
   CHECK(on.noise_model->model == "estimated");
-  CHECK(on.noise_model->used_mm.x() == Approx(floor).epsilon(1e-12));
+  CHECK(on.noise_model->used_mm.x() == Approx(pitch / std::sqrt(12.0)).epsilon(1e-12));
+  CHECK(on.noise_model->used_mm.z() == Approx(sample / std::sqrt(12.0)).epsilon(1e-12));
   CHECK_THAT(on.noise_model->reason, Catch::Contains("element grid"));
+  CHECK_THAT(on.noise_model->reason, Catch::Contains("sample grid"));
   CHECK(on.rejected.empty());
-  // The axial readings of synthetic data are not on the sample grid: no floor there (the
-  // estimate within 4 of its 12 % sd).
-  CHECK(on.noise_model->used_mm.z() == Approx(noise.axial_mm).epsilon(0.5));
 
-  const CalibrationResult off = calibrate(place(d, pitch / 3.0));
+  const CalibrationResult off = calibrate(place(d, 1.0 / 3.0));
   REQUIRE(off.noise_model);
   INFO(off.noise_model->reason);
-  CHECK(off.noise_model->used_mm.x() == Approx(0.02 / std::sqrt(3.0)).epsilon(0.5));
-  CHECK_THAT(off.noise_model->reason, !Catch::Contains("element grid"));
+  CHECK(off.noise_model->used_mm.x() == Approx(0.02 / std::sqrt(3.0)).epsilon(0.48));
+  CHECK(off.noise_model->used_mm.z() == Approx(0.005 / std::sqrt(3.0)).epsilon(0.48));
+  CHECK_THAT(off.noise_model->reason, !Catch::Contains("grid"));
 }
 
 TEST_CASE("isotropic noise on 14 observations: RANSAC does not reject good points",
