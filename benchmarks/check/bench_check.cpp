@@ -78,10 +78,15 @@ CheckNumbers check(sim::World& w, const CheckPrior& prior, const CollectOptions&
   }
   n.verdict = run.outcome->verdict;
   if (std::getenv("AECAL_BENCH_VERBOSE"))
-    std::fprintf(stderr, "T %.1f thr %.1f k %zu dof %.1f p %.3g power %.3f lambda %.1f joint %d\n",
+    std::fprintf(stderr,
+                 "T %.1f thr %.1f k %zu dof %.1f p %.3g power %.3f lambda %.1f joint %d rest %.1f "
+                 "k %zu p %.3g by axis %.1f %.1f %.1f\n",
                  run.outcome->test.statistic, run.outcome->test.threshold, run.outcome->test.k,
                  run.outcome->test.dof, run.outcome->test.p_value, run.outcome->test.power,
-                 run.outcome->test.noncentrality, int(prior.joint));
+                 run.outcome->test.noncentrality, int(prior.joint),
+                 run.outcome->test.rest_statistic, run.outcome->test.rest_k,
+                 run.outcome->test.rest_p_value, run.outcome->test.rest_by_axis.x(),
+                 run.outcome->test.rest_by_axis.y(), run.outcome->test.rest_by_axis.z());
   n.p_value = run.outcome->test.p_value;
   n.statistic = run.outcome->test.statistic;
   n.rest_p = run.outcome->test.rest_p_value;

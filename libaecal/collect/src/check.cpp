@@ -282,6 +282,10 @@ CheckTest testObservations(const std::vector<Observation>& observations, const C
     // The generalised least-squares remount (r = predicted - measured, hence -r above).
     t.remount = Mpinv * b;
     t.remount_sigma = Mpinv.diagonal().cwiseSqrt();
+    // e^T C^-1 e = omnibus - statistic for e = r + G_X remount, split by axis.
+    const Eigen::VectorXd e = s.r + GX * *t.remount;
+    const Eigen::VectorXd Ce = ldlt.solve(e);
+    for (Eigen::Index i = 0; i < e.size(); ++i) t.rest_by_axis[i % 3] += e(i) * Ce(i);
   }
   for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(obs.size()); ++i)
     t.residual_mm.push_back(s.r.segment<3>(3 * i).norm());
@@ -481,10 +485,12 @@ CheckOutcome evaluateCheck(const std::vector<Observation>& obs, const CheckPrior
       out.updated.reset();
       out.message = fmt::format(
           "{}: the AE is not where the calibration puts it ({}), and a remount of the probe does "
-          "not explain all of the change (the rest: {:.1f} on {} components, p = {:.3g}): the AE "
-          "or the tank has moved, or more than the probe's mount changed. No update is written: "
-          "collect again ('aecal collect')",
-          toString(out.verdict), numbers, t.rest_statistic, t.rest_k, t.rest_p_value);
+          "not explain all of the change (the rest: {:.1f} on {} components, p = {:.3g}; by "
+          "image axis lateral {:.1f}, elevational {:.1f}, axial {:.1f}): the AE or the tank has "
+          "moved, or more than the probe's mount changed. No update is written: collect again "
+          "('aecal collect')",
+          toString(out.verdict), numbers, t.rest_statistic, t.rest_k, t.rest_p_value,
+          t.rest_by_axis.x(), t.rest_by_axis.y(), t.rest_by_axis.z());
     }
   } else if (t.power >= options.power) {
     out.verdict = CheckVerdict::StillValid;

@@ -193,4 +193,33 @@ TEST_CASE("A moved AE is called drifted but not taken for a remount, and nothing
   CHECK(r.outcome->test.rest_p_value < 1e-6);
   CHECK_FALSE(r.outcome->updated);
   CHECK(r.outcome->message.find("the AE or the tank has moved") != std::string::npos);
+  CHECK(r.outcome->message.find("by image axis lateral") != std::string::npos);
+}
+
+TEST_CASE("The rest of a check splits by image axis: a lateral scale error shows as lateral",
+          "[check][ae-moved]") {
+  // rest_by_axis adds up to the rest statistic (e^T C^-1 e = omnibus - T for the fitted
+  // remount: exact up to rounding, 1e-9 relative). Read with a 5 % lateral scale error (a wrong
+  // aperture), the unchanged probe's check points move by 5 % of x: 0.4-0.5 mm at the check's
+  // |x| of 8-10 mm, 4.7-5.8 lateral sigmas (0.0857 mm) each and of opposite signs across the
+  // image, which no rigid remount reproduces: squared, 22-34 per tilted pose, more than 100
+  // over the six even after a remount fit takes its best share. The other two axes get the
+  // remount fit's leak and their own noise, about their component count (2 x 7 = 14) without
+  // the leak: the lateral axis must carry most of the rest.
+  sim::SimConfig cfg;
+  cfg.seed = 12;
+  sim::World w(cfg);
+  const Calibrated c = calibrate(w, "axis_cal.jsonl");
+  const CheckRun same = check(w, c.prior, "axis_check.jsonl");
+  REQUIRE(same.outcome);
+  const CheckTest& t0 = same.outcome->test;
+  REQUIRE(t0.k == 6);
+  CHECK(t0.rest_by_axis.sum() == Approx(t0.rest_statistic).epsilon(1e-9));
+  std::vector<Observation> scaled = same.observations;
+  for (Observation& o : scaled) o.p_image.x() *= 1.05;
+  const CheckTest t = testObservations(scaled, c.prior, CheckOptions{});
+  INFO("rest by axis " << t.rest_by_axis.transpose() << ", rest " << t.rest_statistic);
+  CHECK(t.rest_by_axis.sum() == Approx(t.rest_statistic).epsilon(1e-9));
+  CHECK(t.rest_by_axis.x() > 100.0);
+  CHECK(t.rest_by_axis.x() > 0.5 * t.rest_statistic);
 }

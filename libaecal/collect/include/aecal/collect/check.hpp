@@ -121,6 +121,12 @@ struct CheckTest {
   /// What a remount does not explain, omnibus - statistic: F(rest_k, dof) x rest_k when the
   /// only change is a remount (or none). Large: the AE or the tank moved, or more than X changed.
   double rest_statistic = 0;
+  /// The rest by image axis (lateral, elevational, axial): e_a^T (C^-1 e)_a summed over the
+  /// poses, e the residual once the fitted remount is taken out. The three add up to
+  /// rest_statistic (one can be slightly negative through C's correlations); which axis
+  /// carries it says where to look (docs/collect.md "Rechecking a calibration"). Zero unless
+  /// the poses determine all six remount components.
+  Eigen::Vector3d rest_by_axis = Eigen::Vector3d::Zero();
   std::size_t rest_k = 0;     ///< 3 x observations - k
   double rest_p_value = 1;
   double dof = 0;             ///< of the noise estimate (the F test's denominator)
