@@ -146,9 +146,7 @@ TEST_CASE("On the simulator a check keeps its false-alarm rate, detects a 1 mm a
 
 TEST_CASE("A check paused half way resumes from its journal to a verdict on every pose",
           "[check][resume]") {
-  sim::SimConfig cfg;
-  cfg.seed = 7;
-  sim::World w(cfg);
+  sim::World w(aecal::test::seededSimConfig(7));
   const Calibrated c = calibrate(w, "resume_cal.jsonl");
   w.remount();
   const CheckPlan plan = planCheck(c.prior, w.teach(), CheckOptions{}, 4);
@@ -183,9 +181,7 @@ TEST_CASE("A moved AE is called drifted but not taken for a remount, and nothing
   // pose (by up to 2 mm x 2 sin 10 deg = 0.7 mm, many sigmas of 0.05-0.08 mm), which no rigid
   // change of X reproduces: the rest of the residuals is then far beyond alpha (bench_check:
   // 40 of 40 runs).
-  sim::SimConfig cfg;
-  cfg.seed = 11;
-  sim::World w(cfg);
+  sim::World w(aecal::test::seededSimConfig(11));
   Calibrated c = calibrate(w, "ae_cal.jsonl");
   c.prior.P_base += Eigen::Vector3d(2.0, 0.0, 0.0);
   const CheckRun r = check(w, c.prior, "ae_check.jsonl");
@@ -206,9 +202,7 @@ TEST_CASE("The rest of a check splits by image axis: a lateral scale error shows
   // over the six even after a remount fit takes its best share. The other two axes get the
   // remount fit's leak and their own noise, about their component count (2 x 7 = 14) without
   // the leak: the lateral axis must carry most of the rest.
-  sim::SimConfig cfg;
-  cfg.seed = 12;
-  sim::World w(cfg);
+  sim::World w(aecal::test::seededSimConfig(12));
   const Calibrated c = calibrate(w, "axis_cal.jsonl");
   const CheckRun same = check(w, c.prior, "axis_check.jsonl");
   REQUIRE(same.outcome);
