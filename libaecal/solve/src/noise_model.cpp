@@ -168,6 +168,29 @@ std::string scaleMessage(ScaleTestReport& t, double alpha, const ProbeGeometry& 
          "the probe geometry) and re-collect, or re-solve with --scale";
 }
 
+namespace {
+
+/// Per observation, what the directivity's shift of its TC peak depends on (docs/solvers.md
+/// "Mid-plane systematic").
+struct DirectivityGeometry {
+  /// Beam width of the observation's own profile (else the mean of the usable ones) [mm].
+  std::vector<double> sigma_b_mm;
+  std::vector<double> depth_mm;  ///< p's depth, at least 1 mm
+  /// Rotation of its image from the collection's mean image orientation (chordal mean) [rad].
+  std::vector<Eigen::Vector3d> tilt_rad;
+  /// Its fitted peak TC over the brightest at the same board setting, in
+  /// [kDirectivityAtCutoff, 1]; 1 without a usable profile.
+  std::vector<double> relative_tc;
+  /// The whole shift for a 1 rad tilt about image x of an AE with the paper's directivity,
+  /// uncorrected: 2 (1 - kDirectivityAtCutoff) sigma_b^2 / (kDirectivityCutoffRad^2 z rel)
+  /// [mm/rad].
+  double uncorrectedCoupling(std::size_t i) const {
+    return 2.0 * kPaperDirectivityA * sigma_b_mm[i] * sigma_b_mm[i] /
+           (depth_mm[i] * relative_tc[i]);
+  }
+};
+
+/// The geometry of every observation of `obs`, given their usable profile peaks.
 DirectivityGeometry directivityGeometry(const std::vector<Observation>& obs,
                                         const Eigen::Matrix3d& R_image,
                                         const std::vector<std::optional<TcProfilePeak>>& peak) {
@@ -200,6 +223,8 @@ DirectivityGeometry directivityGeometry(const std::vector<Observation>& obs,
   }
   return g;
 }
+
+}  // namespace
 
 std::vector<double> uncorrectedDirectivityShiftMm(const std::vector<Observation>& obs,
                                                   const Eigen::Matrix3d& R_image) {

@@ -99,33 +99,11 @@ struct Components {
   }
 };
 
-/// Per observation, what the directivity's shift of its TC peak depends on (docs/solvers.md
-/// "Mid-plane systematic").
-struct DirectivityGeometry {
-  /// Beam width of the observation's own profile (else the mean of the usable ones) [mm].
-  std::vector<double> sigma_b_mm;
-  std::vector<double> depth_mm;  ///< p's depth, at least 1 mm
-  /// Rotation of its image from the collection's mean image orientation (chordal mean) [rad].
-  std::vector<Eigen::Vector3d> tilt_rad;
-  /// Its fitted peak TC over the brightest at the same board setting, in
-  /// [kDirectivityAtCutoff, 1]; 1 without a usable profile.
-  std::vector<double> relative_tc;
-  /// The whole shift for a 1 rad tilt about image x of an AE with the paper's directivity,
-  /// uncorrected: 2 (1 - kDirectivityAtCutoff) sigma_b^2 / (kDirectivityCutoffRad^2 z rel)
-  /// [mm/rad].
-  double uncorrectedCoupling(std::size_t i) const {
-    return 2.0 * kPaperDirectivityA * sigma_b_mm[i] * sigma_b_mm[i] /
-           (depth_mm[i] * relative_tc[i]);
-  }
-};
-DirectivityGeometry directivityGeometry(const std::vector<Observation>& obs,
-                                        const Eigen::Matrix3d& R_image,
-                                        const std::vector<std::optional<TcProfilePeak>>& peak);
-
 /// The elevational shift [mm] the paper's directivity gives each observation's TC peak when
-/// nothing corrects it, uncorrectedCoupling times the tilt about image x, with the image
-/// orientation R_image; all 0 with fewer than 3 usable TC profiles (not a searched
-/// collection). The outlier test allows it on top of the elevational sigma: a tilted
+/// nothing corrects it, 2 (1 - kDirectivityAtCutoff) sigma_b^2 theta_x /
+/// (kDirectivityCutoffRad^2 z rel) (the mid-plane systematic's uncorrected directivity term),
+/// with the image orientation R_image; all 0 with fewer than 3 usable TC profiles (not a
+/// searched collection). The outlier test allows it on top of the elevational sigma: a tilted
 /// observation of an uncorrected collection is that far off the plane by design.
 std::vector<double> uncorrectedDirectivityShiftMm(const std::vector<Observation>& obs,
                                                   const Eigen::Matrix3d& R_image);

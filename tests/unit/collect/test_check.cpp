@@ -193,7 +193,7 @@ TEST_CASE("A moved AE is called drifted but not taken for a remount, and nothing
 }
 
 TEST_CASE("The rest of a check splits by image axis: a lateral scale error shows as lateral",
-          "[check][ae-moved]") {
+          "[check][rest]") {
   // rest_by_axis adds up to the rest statistic (e^T C^-1 e = omnibus - T for the fitted
   // remount: exact up to rounding, 1e-9 relative). Read with a 5 % lateral scale error (a wrong
   // aperture), the unchanged probe's check points move by 5 % of x: 0.4-0.5 mm at the check's
