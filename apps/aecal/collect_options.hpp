@@ -180,9 +180,9 @@ inline void addCollectOptions(CLI::App* sub, CollectArgs& a) {
                   "Fast search sweeping on a robot that reads while it moves: the peak fit's "
                   "standard deviation from the counting noise every search must reach [mm]. "
                   "Smaller is slower and holds the worst observation closer to the mid-plane: "
-                  "on the simulator's full protocol 0.04 (the default) takes 1.84 s per "
+                  "on the simulator's full protocol 0.04 (the default) takes 1.83 s per "
                   "observation, and with a bright AE (gain 2) 0.03 keeps the worst of 4000 "
-                  "observations under 0.1 mm at 1.61 s (docs/benchmarks.md 'Collection'). Not "
+                  "observations under 0.1 mm at 1.60 s (docs/benchmarks.md 'Collection'). Not "
                   "journaled: the resume command a pause prints includes it")
       ->type_name("MM")
       ->check(aecal::cli::positiveNumber());
